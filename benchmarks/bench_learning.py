@@ -28,7 +28,7 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent / "tests"))
 
-from signals import harmonic_signal, waveform_error  # noqa: E402
+from signals import best_shift_rms, harmonic_signal, waveform_error  # noqa: E402
 
 import pcpg  # noqa: E402
 
@@ -73,13 +73,12 @@ def recording_error(pattern, t, x):
     T = pattern.period
     n = 256
     phase = np.linspace(0, 2 * np.pi, n, endpoint=False)
-    cycle = pattern.evaluate(phase)[:, 0]
     errs = []
     for m in range(1, 4):
         if t[-1] - m * T < t[0]:
             break
         ref = np.interp(t[-1] - m * T + phase / (2 * np.pi) * T, t, x)
-        errs.append(min(np.sqrt(np.mean((np.roll(cycle, s) - ref) ** 2)) for s in range(n)) / max(np.std(ref), 1e-12))
+        errs.append(best_shift_rms(lambda ph: pattern.evaluate(ph)[:, 0], ref) / max(np.std(ref), 1e-12))
     return float(np.mean(errs)) if errs else float("nan")
 
 

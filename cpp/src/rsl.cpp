@@ -520,9 +520,11 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
     Eigen::MatrixXd demo(C, n);
     Eigen::MatrixXd residual = Eigen::MatrixXd::Zero(C, n);
     Eigen::VectorXd phase(n);
-    // The loop window on a uniform grid, shared by the residual and the waveform error.
+    // The loop window on a uniform grid, shared by the residual and the waveform error. Both read
+    // it by linear interpolation, which at 4 points per period of the highest harmonic alone
+    // would cost several % of that harmonic: the grid is four times finer.
     const Eigen::MatrixXd full = resample(s, norm, loop_start, loop_length,
-                                          std::clamp(static_cast<int>(std::ceil(loop_length * grid_rate)), 64, 200000));
+                                          std::clamp(static_cast<int>(std::ceil(loop_length * 4.0 * grid_rate)), 64, 400000));
     const int nf = static_cast<int>(full.cols());
     {
       // Samples at loop times u_end - window .. u_end (wrapping around the loop).
@@ -572,7 +574,10 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
         }
       Eigen::VectorXd var(A);
       for (int a = 0; a < A; ++a) var[a] = std::max(1e-12, (ref.row(a).array() - ref.row(a).mean()).square().mean());
+      // The best shift on the bin grid first, then refined between the neighbouring bins: a
+      // shift quantised to 1/128 period alone costs up to 1.2 % per harmonic order (k pi / 128).
       double best = 1e300;
+      int best_shift = 0;
       Eigen::VectorXd e_sum = Eigen::VectorXd::Zero(A), err2(A);
       for (int shift = 0; shift < bins; ++shift) {
         err2.setZero();
@@ -585,8 +590,38 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
         for (int a = 0; a < A; ++a) total += weight[active[static_cast<size_t>(a)]] * err2[a] / var[a];
         if (total < best) {
           best = total;
+          best_shift = shift;
           e_sum = (err2.array() / bins / var.array()).sqrt();
         }
+      }
+      // Golden-section search over the shift (radians of the fundamental's phase).
+      auto shifted = [&](double shift, Eigen::VectorXd* e) {
+        e->setZero();
+        for (int a = 0; a < A; ++a) {
+          const int c = active[static_cast<size_t>(a)];
+          for (int bin = 0; bin < bins; ++bin) {
+            const double d = (pattern->evaluate(c, kTwoPi * bin / bins + shift) - norm.mean[c]) / norm.scale[c] - ref(a, bin);
+            (*e)[a] += d * d;
+          }
+        }
+        double total = 0.0;
+        for (int a = 0; a < A; ++a) total += weight[active[static_cast<size_t>(a)]] * (*e)[a] / var[a];
+        return total;
+      };
+      {
+        const double golden = 0.5 * (std::sqrt(5.0) - 1.0);
+        double lo = kTwoPi * (best_shift - 1) / bins, hi = kTwoPi * (best_shift + 1) / bins;
+        double m1 = hi - golden * (hi - lo), m2 = lo + golden * (hi - lo);
+        double f1 = shifted(m1, &err2), f2 = shifted(m2, &err2);
+        for (int it = 0; it < 40 && hi - lo > 1e-9; ++it) {
+          if (f1 < f2) {
+            hi = m2; m2 = m1; f2 = f1; m1 = hi - golden * (hi - lo); f1 = shifted(m1, &err2);
+          } else {
+            lo = m1; m1 = m2; f1 = f2; m2 = lo + golden * (hi - lo); f2 = shifted(m2, &err2);
+          }
+        }
+        const double total = shifted(0.5 * (lo + hi), &err2);
+        if (total < best) e_sum = (err2.array() / bins / var.array()).sqrt();
       }
       double weights = 0.0;
       for (int a = 0; a < A; ++a) {
@@ -605,6 +640,7 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
     round_periodicity.push_back(rec_periodicity);
 
     // ---- Re-suggest ----------------------------------------------------------------------
+    const bool stable = fundamental_prev > 0.0 && std::abs(wf / fundamental_prev - 1.0) < 0.005;
     std::vector<std::vector<Suggestion>> next(static_cast<size_t>(C));
     int additions = 0;
     for (int c : active) {
@@ -612,7 +648,10 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
       const int kmax = static_cast<int>(ceiling / wf * 1.05) + 1;
       std::vector<bool> have(static_cast<size_t>(kmax + 1), false);
       // Survivors: one oscillator per harmonic (components of one harmonic summed as phasors),
-      // warm-started at their learned frequency, amplitude and phase.
+      // warm-started at their learned amplitude and phase, and at their learned frequency until
+      // the fundamental has settled; after that at k w_f, which pools the estimate of every
+      // component: a weak harmonic adapts its frequency slowly, and an oscillator detuned from
+      // its component locks to it with a phase lag (detuning over coupling strength).
       for (int k = 1; k <= kmax; ++k) {
         Complex z = 0.0;
         double wsum = 0.0, asum = 0.0;
@@ -624,7 +663,7 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
           }
         if (asum <= 0.0 || k * wf > ceiling * 1.05) continue;
         have[static_cast<size_t>(k)] = true;
-        out.push_back({wsum / asum, std::abs(z), std::arg(z), k});
+        out.push_back({stable ? k * wf : wsum / asum, std::abs(z), std::arg(z), k});
       }
       // Residual at each missing harmonic, strongest first.
       std::vector<std::pair<double, Suggestion>> candidates;
@@ -684,7 +723,6 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
       }
     }
 
-    const bool stable = fundamental_prev > 0.0 && std::abs(wf / fundamental_prev - 1.0) < 0.005;
     const bool improving = rec.error < 0.95 * error_prev;
     std::ostringstream why;
     if (round + 1 >= o.max_rounds) {
@@ -716,24 +754,43 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
       const double h = D / ng;
       const int periods = static_cast<int>(std::floor(D / (period * 1.03)));
       const int quarter = std::max(2, static_cast<int>(std::lround(0.25 * period / h)));
+      auto seam_of = [&](int si, int li) {
+        double seam = 0.0;
+        for (int q = 0; q < quarter; ++q) seam += (g.col(si + q) - g.col(si + li + q)).squaredNorm();
+        return seam / quarter;
+      };
       double best = 1e300;
+      int best_si = -1, best_li = 0;
       loop_start = 0.0;
       loop_length = std::max(1, periods) * period;
       for (int n_p = std::max(2, periods); n_p >= std::max(2, periods - 1); --n_p) {
         for (int li = static_cast<int>(std::floor(n_p * period * 0.97 / h)); li <= static_cast<int>(std::ceil(n_p * period * 1.03 / h)); ++li) {
           for (int si = 0; si + li + quarter < ng; si += std::max(1, quarter / 4)) {
-            double seam = 0.0;
-            for (int q = 0; q < quarter; ++q) seam += (g.col(si + q) - g.col(si + li + q)).squaredNorm();
-            seam /= quarter;
             // Prefer longer windows slightly: they hold more of the demonstration.
-            seam *= 1.0 + 0.02 * (periods - n_p);
+            const double seam = seam_of(si, li) * (1.0 + 0.02 * (periods - n_p));
             if (seam < best) {
               best = seam;
-              loop_start = si * h;
-              loop_length = li * h;
+              best_si = si;
+              best_li = li;
             }
           }
         }
+      }
+      if (best_si >= 0) {
+        // The grid quantises the length to h (up to 1/64 period): a loop that long is off by a
+        // fraction of a period at every pass, and the oscillators lock to the loop instead of the
+        // signal (a frequency bias of that fraction over the number of periods). The seam is
+        // quadratic in the length near its minimum: take the vertex of the parabola through the
+        // best length and its two neighbours.
+        double offset = 0.0;
+        if (best_li > 1 && best_si + best_li + 1 + quarter < ng) {
+          const double sm = seam_of(best_si, best_li - 1), s0 = seam_of(best_si, best_li),
+                       sp = seam_of(best_si, best_li + 1);
+          const double curvature = sm - 2.0 * s0 + sp;
+          if (curvature > 0.0) offset = std::clamp(0.5 * (sm - sp) / curvature, -0.5, 0.5);
+        }
+        loop_start = best_si * h;
+        loop_length = (best_li + offset) * h;
       }
     }
     // Phases of the suggestions refer to the end of this round; the next round replays the loop

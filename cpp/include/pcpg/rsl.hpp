@@ -50,7 +50,9 @@ struct RslOptions {
   /// wrong multiples of it (seen as a 2-3 % frequency error at a missing 0.3 Hz fundamental).
   double phase_coupling = 0.0;
   double dt = 1e-3;
-  Integrator integrator = Integrator::Euler;
+  /// RK4: at dt = 1 ms Euler's phase error on a high harmonic (|w| dt ~ 0.1) detunes weak
+  /// harmonics by ~1e-4, and a detuned oscillator locks with a phase lag.
+  Integrator integrator = Integrator::RK4;
   LearningGains gains{};
   double prune_amplitude = 0.02;     ///< in units of the channel's amplitude (normalised)
   double merge_tolerance = 0.02;     ///< relative frequency difference to merge
