@@ -164,6 +164,10 @@ def ten_channel_timing(repeats):
                 rounds=len(result.rounds), fundamental_hz=result.pattern.frequency_hz)
 
 
+def _finite_or_none(value):
+    return float(value) if np.isfinite(value) else None
+
+
 def summarise(rows):
     classes = sorted({r["signal_class"] for r in rows})
     table = {}
@@ -175,8 +179,9 @@ def summarise(rows):
                                for r in rs)),
             rsl_failed=int(sum(r["rsl"]["fundamental_error"] is None for r in rs)),
             pool_missed=int(sum(r["pool"]["fundamental_error"] > 0.005 for r in rs)),
-            rsl_playback_median=float(np.median([np.inf if r["rsl"]["playback_error"] is None
-                                                 else r["rsl"]["playback_error"] for r in rs])),
+            # a failed signal counts as an infinite error; None when half or more failed
+            rsl_playback_median=_finite_or_none(np.median([np.inf if r["rsl"]["playback_error"] is None
+                                                          else r["rsl"]["playback_error"] for r in rs])),
             pool_playback_median=float(np.median([r["pool"]["playback_error"] for r in rs])),
             fourier_playback_median=float(np.median([r["fourier_true_period"]["playback_error"] for r in rs])),
             rsl_wall_median=float(np.median([r["rsl"]["wall_time"] for r in rs])),

@@ -26,7 +26,9 @@ def test_missing_fundamental_is_found(harmonics, f_hz):
     t, x = _sampled(sig, max(20.0, 12 / f_hz), rate)
     result = pcpg.learn(t, x)
     assert abs(result.pattern.fundamental / w - 1) < 0.005, result.rounds
-    assert waveform_error(result.pattern, 0, sig, w) < 0.05
+    assert waveform_error(result.pattern, 0, sig, w) < 0.02
+    # a steady beat is learned as recorded, never resampled to a "constant tempo"
+    assert not any(r["tempo_warped"] for r in result.rounds)
 
 
 def test_fixed_pool_misses_what_rsl_finds():
@@ -84,6 +86,29 @@ def test_drifting_frequency_gives_the_mean_frequency():
     mean_w = phase[-1] / t[-1]
     assert abs(result.pattern.fundamental / mean_w - 1) < 0.03
     assert result.rounds[-1]["error"] < 0.5
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_a_drifting_tempo_is_learned_at_its_mean_with_the_shape_of_one_cycle(seed):
+    # +-10 % over the recording, three or four harmonics: the phase strays up to f D / 10 rad
+    # (several radians) from a steady beat, so no fixed-frequency fit of the raw recording works
+    rng = np.random.default_rng(seed)
+    f0 = rng.uniform(0.6, 2.5)
+    ks = tuple(range(1, int(rng.integers(3, 5)) + 1))
+    amps, phases = rng.uniform(0.3, 1.0, len(ks)), rng.uniform(0, 2 * np.pi, len(ks))
+    rate = max(30.0, 8 * max(ks) * f0)
+    t = np.arange(0.0, 20.0, 1 / rate)
+    inst = 2 * np.pi * f0 * (1 + 0.1 * np.sin(2 * np.pi * t / t[-1]))
+    phase = np.concatenate([[0.0], np.cumsum(0.5 * (inst[1:] + inst[:-1]) * np.diff(t))])
+    x = sum(a * np.sin(k * phase + p) for k, a, p in zip(ks, amps, phases))
+    mean_w = phase[-1] / t[-1]
+    result = pcpg.learn(t, x)
+    assert abs(result.pattern.fundamental / mean_w - 1) < 0.005, result.rounds
+    shape = harmonic_signal(mean_w, ks, amps, phases)  # one cycle of the drifting signal
+    assert waveform_error(result.pattern, 0, shape, mean_w) < 0.15
+    warped = [r for r in result.rounds if r["tempo_warped"]]
+    assert warped and all(r["tempo_deviation"] > 1.0 for r in warped)
+    assert any("resampled to its mean tempo" in r["decision"] for r in result.rounds)
 
 
 @pytest.mark.parametrize("kind", ["constant", "noise", "ramp"])

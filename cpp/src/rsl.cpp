@@ -8,10 +8,14 @@
 #include <sstream>
 
 #include "pcpg/math.hpp"
+#include "tempo.hpp"
 
 namespace pcpg {
 namespace {
 
+using detail::periodicity;
+using detail::propose_constant_tempo;
+using detail::resample;
 using Complex = std::complex<double>;
 
 struct Peak {
@@ -31,18 +35,6 @@ std::string fmt(double v, int precision = 4) {
   os.precision(precision);
   os << v;
   return os.str();
-}
-
-/// The (normalised) demonstration interpolated on a uniform grid of n points over
-/// [begin, begin + length) (seconds from the first sample): (channels, n).
-Eigen::MatrixXd resample(const SignalView& s, const Normalization& norm, double begin, double length, int n) {
-  Eigen::MatrixXd out(s.channels, n);
-  int hint = 0;
-  for (int j = 0; j < n; ++j) {
-    interpolate(s, s.times[0] + begin + length * j / n, &hint, out.col(j).data());
-    out.col(j) = (out.col(j) - norm.mean).cwiseQuotient(norm.scale);
-  }
-  return out;
 }
 
 /// Sum over j of r_j exp(-i w t_j) on a uniform grid, scaled to an amplitude (2/n).
@@ -129,6 +121,157 @@ double find_fundamental(std::vector<std::vector<Peak>>& peaks, const Eigen::Vect
   for (auto& ch : peaks)
     for (auto& p : ch) p.harmonic = 0;
   return 0.0;
+}
+
+/// Waveform error (DESIGN.md) of a round: one cycle of the pattern against one period of the
+/// demonstration (the mean of its last five periods before the end of the round, at loop time
+/// u_end of the loop grid `full`, nf columns over loop_length) on the same phase grid, best
+/// circular shift (one shift for all channels, so their relative phases count), RMS over the
+/// standard deviation, channels weighted by their share of the motion. A frequency error or a
+/// drifting tempo does not enter it; the fundamental is judged separately.
+double round_waveform_error(const Pattern& pattern, const Normalization& norm, const std::vector<int>& active,
+                            const Eigen::VectorXd& weight, const Eigen::MatrixXd& full, double loop_length,
+                            double u_end, double period, std::vector<double>* channel_error) {
+  const int nf = static_cast<int>(full.cols());
+  double sq = 0.0;
+  {
+    const int bins = 128;
+    const int A = static_cast<int>(active.size());
+    const int cycles = std::max(1, std::min(5, static_cast<int>(std::floor(loop_length / period))));
+    Eigen::MatrixXd cycle(A, bins), ref(A, bins);
+    for (int a = 0; a < A; ++a)
+      for (int bin = 0; bin < bins; ++bin)
+        cycle(a, bin) = (pattern.evaluate(active[static_cast<size_t>(a)], kTwoPi * bin / bins) -
+                         norm.mean[active[static_cast<size_t>(a)]]) / norm.scale[active[static_cast<size_t>(a)]];
+    // The reference cycle: the last periods of the demonstration averaged, which keeps its
+    // shape and averages out sensor noise and cycle-to-cycle jitter.
+    ref.setZero();
+    for (int m = 0; m < cycles; ++m)
+      for (int bin = 0; bin < bins; ++bin) {
+        const double back = (m + 1) * period - period * bin / bins;  // seconds before the end
+        const double u = std::fmod(u_end - back + 8.0 * loop_length, loop_length);
+        const double pos = u / loop_length * nf;
+        const int i0 = static_cast<int>(std::floor(pos)) % nf, i1 = (i0 + 1) % nf;
+        for (int a = 0; a < A; ++a) {
+          const int c = active[static_cast<size_t>(a)];
+          ref(a, bin) += (full(c, i0) + (pos - std::floor(pos)) * (full(c, i1) - full(c, i0))) / cycles;
+        }
+      }
+    Eigen::VectorXd var(A);
+    for (int a = 0; a < A; ++a) var[a] = std::max(1e-12, (ref.row(a).array() - ref.row(a).mean()).square().mean());
+    // The best shift on the bin grid first, then refined between the neighbouring bins: a
+    // shift quantised to 1/128 period alone costs up to 1.2 % per harmonic order (k pi / 128).
+    double best = 1e300;
+    int best_shift = 0;
+    Eigen::VectorXd e_sum = Eigen::VectorXd::Zero(A), err2(A);
+    for (int shift = 0; shift < bins; ++shift) {
+      err2.setZero();
+      for (int bin = 0; bin < bins; ++bin)
+        for (int a = 0; a < A; ++a) {
+          const double d = cycle(a, (bin + shift) % bins) - ref(a, bin);
+          err2[a] += d * d;
+        }
+      double total = 0.0;
+      for (int a = 0; a < A; ++a) total += weight[active[static_cast<size_t>(a)]] * err2[a] / var[a];
+      if (total < best) {
+        best = total;
+        best_shift = shift;
+        e_sum = (err2.array() / bins / var.array()).sqrt();
+      }
+    }
+    // Golden-section search over the shift (radians of the fundamental's phase).
+    auto shifted = [&](double shift, Eigen::VectorXd* e) {
+      e->setZero();
+      for (int a = 0; a < A; ++a) {
+        const int c = active[static_cast<size_t>(a)];
+        for (int bin = 0; bin < bins; ++bin) {
+          const double d = (pattern.evaluate(c, kTwoPi * bin / bins + shift) - norm.mean[c]) / norm.scale[c] - ref(a, bin);
+          (*e)[a] += d * d;
+        }
+      }
+      double total = 0.0;
+      for (int a = 0; a < A; ++a) total += weight[active[static_cast<size_t>(a)]] * (*e)[a] / var[a];
+      return total;
+    };
+    {
+      const double golden = 0.5 * (std::sqrt(5.0) - 1.0);
+      double lo = kTwoPi * (best_shift - 1) / bins, hi = kTwoPi * (best_shift + 1) / bins;
+      double m1 = hi - golden * (hi - lo), m2 = lo + golden * (hi - lo);
+      double f1 = shifted(m1, &err2), f2 = shifted(m2, &err2);
+      for (int it = 0; it < 40 && hi - lo > 1e-9; ++it) {
+        if (f1 < f2) {
+          hi = m2; m2 = m1; f2 = f1; m1 = hi - golden * (hi - lo); f1 = shifted(m1, &err2);
+        } else {
+          lo = m1; m1 = m2; f1 = f2; m2 = lo + golden * (hi - lo); f2 = shifted(m2, &err2);
+        }
+      }
+      const double total = shifted(0.5 * (lo + hi), &err2);
+      if (total < best) e_sum = (err2.array() / bins / var.array()).sqrt();
+    }
+    double weights = 0.0;
+    for (int a = 0; a < A; ++a) {
+      const int c = active[static_cast<size_t>(a)];
+      const double e = e_sum[a];
+      (*channel_error)[static_cast<size_t>(c)] = e;
+      sq += weight[c] * e * e;
+      weights += weight[c];
+    }
+    sq /= weights;
+  }
+  return std::sqrt(sq);
+}
+
+/// Splices the loop at a whole number of periods: among windows of about n periods (length
+/// within 3 % of n T, as the estimate of T is not exact) the one whose end continues best into
+/// its start, judged over a quarter period after both (value and slope alike). fs: sampling
+/// rate (Hz). Sets loop_start and loop_length (s from the first sample).
+void splice_loop(const SignalView& s, const Normalization& norm, double period, double fs, double* loop_start,
+                 double* loop_length) {
+  const double grid_dt = std::min(period / 64.0, 1.0 / fs);
+  const double Dc = s.duration();
+  const int ng = static_cast<int>(std::ceil(Dc / grid_dt)) + 1;
+  const Eigen::MatrixXd g = resample(s, norm, 0.0, Dc, ng);
+  const double h = Dc / ng;
+  const int periods = static_cast<int>(std::floor(Dc / (period * 1.03)));
+  const int quarter = std::max(2, static_cast<int>(std::lround(0.25 * period / h)));
+  auto seam_of = [&](int si, int li) {
+    double seam = 0.0;
+    for (int q = 0; q < quarter; ++q) seam += (g.col(si + q) - g.col(si + li + q)).squaredNorm();
+    return seam / quarter;
+  };
+  double best = 1e300;
+  int best_si = -1, best_li = 0;
+  *loop_start = 0.0;
+  *loop_length = std::max(1, periods) * period;
+  for (int n_p = std::max(2, periods); n_p >= std::max(2, periods - 1); --n_p) {
+    for (int li = static_cast<int>(std::floor(n_p * period * 0.97 / h)); li <= static_cast<int>(std::ceil(n_p * period * 1.03 / h)); ++li) {
+      for (int si = 0; si + li + quarter < ng; si += std::max(1, quarter / 4)) {
+        // Prefer longer windows slightly: they hold more of the demonstration.
+        const double seam = seam_of(si, li) * (1.0 + 0.02 * (periods - n_p));
+        if (seam < best) {
+          best = seam;
+          best_si = si;
+          best_li = li;
+        }
+      }
+    }
+  }
+  if (best_si >= 0) {
+    // The grid quantises the length to h (up to 1/64 period): a loop that long is off by a
+    // fraction of a period at every pass, and the oscillators lock to the loop instead of the
+    // signal (a frequency bias of that fraction over the number of periods). The seam is
+    // quadratic in the length near its minimum: take the vertex of the parabola through the
+    // best length and its two neighbours.
+    double offset = 0.0;
+    if (best_li > 1 && best_si + best_li + 1 + quarter < ng) {
+      const double sm = seam_of(best_si, best_li - 1), s0 = seam_of(best_si, best_li),
+                   sp = seam_of(best_si, best_li + 1);
+      const double curvature = sm - 2.0 * s0 + sp;
+      if (curvature > 0.0) offset = std::clamp(0.5 * (sm - sp) / curvature, -0.5, 0.5);
+    }
+    *loop_start = best_si * h;
+    *loop_length = (best_li + offset) * h;
+  }
 }
 
 /// Merges peaks closer than `tolerance` (relative), summing them as phasors, and prunes weak ones.
@@ -229,6 +372,12 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
   int ref_slot = 0;  // index of the reference among the reference channel's suggestions
 
   double loop_start = 0.0, loop_length = D;
+  // The signal the rounds learn: the demonstration, or its copy at a constant tempo once a
+  // round has found its tempo drifting (see "Tempo" below).
+  SignalView warped_view;
+  const SignalView* cur = &s;
+  std::vector<double> warp_times, warp_values;
+  bool warped = false;
   double fundamental_prev = 0.0, error_prev = 1e300;
   Eigen::VectorXd offset_prev = Eigen::VectorXd::Zero(C);
   bool fundamental_stable = false;
@@ -245,6 +394,7 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
     rec.loop_start = loop_start;
     rec.loop_length = loop_length;
     rec.reference_channel = ref_channel;
+    rec.tempo_warped = warped;
 
     // Put the reference first in its channel.
     auto& ref_list = suggest[static_cast<size_t>(ref_channel)];
@@ -318,7 +468,7 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
     if (progress)
       pf = [&](double done, double) { return progress(round, done, round_time, simulated + done); };
     std::string problem;
-    r = integrate(learner, s, bo, &rec.history, pf, &problem);
+    r = integrate(learner, *cur, bo, &rec.history, pf, &problem);
     if (!ok(r)) return fail(r, "round " + std::to_string(round) + ": " + problem);
     std::vector<Complex> mean_phasor(static_cast<size_t>(M), 0.0);
     std::vector<double> mean_w(static_cast<size_t>(M), 0.0);
@@ -329,7 +479,7 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
     to.record_interval = 0.0;
     for (int j = 0; j < chunks; ++j) {
       to.time_offset = bo.duration + j * chunk;
-      r = integrate(learner, s, to, nullptr, {}, &problem);
+      r = integrate(learner, *cur, to, nullptr, {}, &problem);
       if (!ok(r)) return fail(r, "round " + std::to_string(round) + ": " + problem);
       sample_time.push_back(learner.time());
       for (int i = 0; i < M; ++i) {
@@ -454,24 +604,7 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
     }
 
     // Periodicity of the demonstration itself at one period: a ramp or noise is not a rhythm.
-    double rec_periodicity = 0.0;
-    {
-      const int n = std::clamp(static_cast<int>(D * std::max(20.0, 8.0 * wf / kTwoPi)), 64, 40000);
-      const Eigen::MatrixXd grid = resample(s, norm, 0.0, D, n);
-      const int lag = static_cast<int>(std::lround(period / (D / n)));
-      double num = 0.0, den = 0.0, drift = 0.0;
-      for (int c : active) {
-        const Eigen::VectorXd v = grid.row(c).transpose();
-        const Eigen::VectorXd head = v.head(n - lag), tail = v.tail(n - lag);
-        const double mean = v.mean();
-        num += weight[c] * (tail - head).squaredNorm() / (n - lag);
-        den += weight[c] * 2.0 * (v.array() - mean).square().sum() / n;
-        // A trend (a ramp) repeats its shape but not its level: the mean change per period.
-        drift = std::max(drift, std::sqrt(weight[c]) * std::abs((tail - head).mean()));
-      }
-      rec_periodicity = den > 0.0 ? 1.0 - num / den : 0.0;
-      if (drift > 0.2) rec_periodicity = std::min(rec_periodicity, 0.0);  // moves > 0.2 amplitudes a period
-    }
+    const double rec_periodicity = periodicity(*cur, norm, active, weight, wf);
 
     // Phase convention: the strongest k = 1 component has phase 0 at the end of the round.
     double phi_end = 0.0, strongest = -1.0;
@@ -523,7 +656,7 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
     // The loop window on a uniform grid, shared by the residual and the waveform error. Both read
     // it by linear interpolation, which at 4 points per period of the highest harmonic alone
     // would cost several % of that harmonic: the grid is four times finer.
-    const Eigen::MatrixXd full = resample(s, norm, loop_start, loop_length,
+    const Eigen::MatrixXd full = resample(*cur, norm, loop_start, loop_length,
                                           std::clamp(static_cast<int>(std::ceil(loop_length * 4.0 * grid_rate)), 64, 400000));
     const int nf = static_cast<int>(full.cols());
     {
@@ -542,98 +675,8 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
     for (int c : active)
       for (int j = 0; j < n; ++j)
         residual(c, j) = demo(c, j) - (pattern->evaluate(c, phase[j]) - norm.mean[c]) / norm.scale[c];
-    // Waveform error (DESIGN.md): one cycle of the pattern against one period of the
-    // demonstration (the mean of its last five periods) on the same phase grid, best circular
-    // shift (one shift for all channels, so their relative phases count), RMS over the standard
-    // deviation. A frequency error or a drifting tempo does not enter it; the
-    // fundamental is judged separately.
-    double sq = 0.0;
     rec.channel_error.assign(static_cast<size_t>(C), 0.0);
-    {
-      const int bins = 128;
-      const int A = static_cast<int>(active.size());
-      const int cycles = std::max(1, std::min(5, static_cast<int>(std::floor(loop_length / period))));
-      Eigen::MatrixXd cycle(A, bins), ref(A, bins);
-      for (int a = 0; a < A; ++a)
-        for (int bin = 0; bin < bins; ++bin)
-          cycle(a, bin) = (pattern->evaluate(active[static_cast<size_t>(a)], kTwoPi * bin / bins) -
-                           norm.mean[active[static_cast<size_t>(a)]]) / norm.scale[active[static_cast<size_t>(a)]];
-      // The reference cycle: the last periods of the demonstration averaged, which keeps its
-      // shape and averages out sensor noise and cycle-to-cycle jitter.
-      ref.setZero();
-      for (int m = 0; m < cycles; ++m)
-        for (int bin = 0; bin < bins; ++bin) {
-          const double back = (m + 1) * period - period * bin / bins;  // seconds before the end
-          const double u = std::fmod(u_end - back + 8.0 * loop_length, loop_length);
-          const double pos = u / loop_length * nf;
-          const int i0 = static_cast<int>(std::floor(pos)) % nf, i1 = (i0 + 1) % nf;
-          for (int a = 0; a < A; ++a) {
-            const int c = active[static_cast<size_t>(a)];
-            ref(a, bin) += (full(c, i0) + (pos - std::floor(pos)) * (full(c, i1) - full(c, i0))) / cycles;
-          }
-        }
-      Eigen::VectorXd var(A);
-      for (int a = 0; a < A; ++a) var[a] = std::max(1e-12, (ref.row(a).array() - ref.row(a).mean()).square().mean());
-      // The best shift on the bin grid first, then refined between the neighbouring bins: a
-      // shift quantised to 1/128 period alone costs up to 1.2 % per harmonic order (k pi / 128).
-      double best = 1e300;
-      int best_shift = 0;
-      Eigen::VectorXd e_sum = Eigen::VectorXd::Zero(A), err2(A);
-      for (int shift = 0; shift < bins; ++shift) {
-        err2.setZero();
-        for (int bin = 0; bin < bins; ++bin)
-          for (int a = 0; a < A; ++a) {
-            const double d = cycle(a, (bin + shift) % bins) - ref(a, bin);
-            err2[a] += d * d;
-          }
-        double total = 0.0;
-        for (int a = 0; a < A; ++a) total += weight[active[static_cast<size_t>(a)]] * err2[a] / var[a];
-        if (total < best) {
-          best = total;
-          best_shift = shift;
-          e_sum = (err2.array() / bins / var.array()).sqrt();
-        }
-      }
-      // Golden-section search over the shift (radians of the fundamental's phase).
-      auto shifted = [&](double shift, Eigen::VectorXd* e) {
-        e->setZero();
-        for (int a = 0; a < A; ++a) {
-          const int c = active[static_cast<size_t>(a)];
-          for (int bin = 0; bin < bins; ++bin) {
-            const double d = (pattern->evaluate(c, kTwoPi * bin / bins + shift) - norm.mean[c]) / norm.scale[c] - ref(a, bin);
-            (*e)[a] += d * d;
-          }
-        }
-        double total = 0.0;
-        for (int a = 0; a < A; ++a) total += weight[active[static_cast<size_t>(a)]] * (*e)[a] / var[a];
-        return total;
-      };
-      {
-        const double golden = 0.5 * (std::sqrt(5.0) - 1.0);
-        double lo = kTwoPi * (best_shift - 1) / bins, hi = kTwoPi * (best_shift + 1) / bins;
-        double m1 = hi - golden * (hi - lo), m2 = lo + golden * (hi - lo);
-        double f1 = shifted(m1, &err2), f2 = shifted(m2, &err2);
-        for (int it = 0; it < 40 && hi - lo > 1e-9; ++it) {
-          if (f1 < f2) {
-            hi = m2; m2 = m1; f2 = f1; m1 = hi - golden * (hi - lo); f1 = shifted(m1, &err2);
-          } else {
-            lo = m1; m1 = m2; f1 = f2; m2 = lo + golden * (hi - lo); f2 = shifted(m2, &err2);
-          }
-        }
-        const double total = shifted(0.5 * (lo + hi), &err2);
-        if (total < best) e_sum = (err2.array() / bins / var.array()).sqrt();
-      }
-      double weights = 0.0;
-      for (int a = 0; a < A; ++a) {
-        const int c = active[static_cast<size_t>(a)];
-        const double e = e_sum[a];
-        rec.channel_error[static_cast<size_t>(c)] = e;
-        sq += weight[c] * e * e;
-        weights += weight[c];
-      }
-      sq /= weights;
-    }
-    rec.error = std::sqrt(sq);
+    rec.error = round_waveform_error(*pattern, norm, active, weight, full, loop_length, u_end, period, &rec.channel_error);
 
     best_pattern = pattern;  // any pattern, for the checks below; the kept one is chosen at the end
     round_pattern.push_back(pattern);
@@ -723,13 +766,27 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
       }
     }
 
+    // ---- Tempo ---------------------------------------------------------------------------
+    // A person's tempo drifts. The oscillators follow the local frequency, the harmonics of a
+    // drifting fundamental smear over several oscillators, and the pattern wants the mean tempo
+    // and the shape of one cycle. Align the round's cycle with the demonstration window by
+    // window; when the tracked phase strays from a straight line by more than 0.25 rad and a
+    // copy of the demonstration resampled to a constant tempo repeats itself better, the next
+    // rounds learn that copy (its period is the mean one). Each round re-tracks the original
+    // with its own, better cycle.
+    std::vector<double> next_times, next_values;
+    double next_phase0 = 0.0, next_slope = 0.0;
+    bool back_to_original = false;
+    const bool switch_signal = propose_constant_tempo(s, norm, active, weight, *pattern, wf, rec_periodicity, warped,
+                                                      &rec.tempo_deviation, &next_times, &next_values, &next_phase0,
+                                                      &next_slope, &back_to_original);
     const bool improving = rec.error < 0.95 * error_prev;
     std::ostringstream why;
     if (round + 1 >= o.max_rounds) {
       why << "stop: round budget spent (" << o.max_rounds << " rounds)";
-    } else if (rec.error <= o.tolerance && stable) {
+    } else if (rec.error <= o.tolerance && stable && !switch_signal) {
       why << "stop: error " << fmt(rec.error, 3) << " <= tolerance with a stable fundamental";
-    } else if (stable && additions == 0 && !improving) {
+    } else if (stable && additions == 0 && !improving && !switch_signal) {
       why << "stop: no further improvement";
     } else {
       why << "next round:";
@@ -737,6 +794,12 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
       else if (!stable) why << " fundamental moved to " << fmt(wf / kTwoPi) << " Hz;";
       if (rec.error > o.tolerance) why << " error " << fmt(rec.error, 3) << " above tolerance;";
       if (additions > 0) why << " " << additions << " oscillator(s) suggested where the residual holds energy;";
+      if (switch_signal && back_to_original)
+        why << " the beat is steady (phase within " << fmt(rec.tempo_deviation, 2)
+            << " rad of it): back to the demonstration itself;";
+      else if (switch_signal)
+        why << " tempo drifts (phase up to " << fmt(rec.tempo_deviation, 2)
+            << " rad off a steady beat): demonstration resampled to its mean tempo;";
       why << " loop spliced at a whole number of periods";
     }
     rec.decision = why.str();
@@ -744,62 +807,34 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
     result->rounds.push_back(std::move(rec));
     if (stop) break;
 
-    // Splice the loop at a whole number of periods: among windows of about n periods (length
-    // within 3 % of n T, as the estimate of T is not exact) the one whose end continues best
-    // into its start, judged over a quarter period after both (value and slope alike).
-    {
-      const double grid_dt = std::min(period / 64.0, 1.0 / fs);
-      const int ng = static_cast<int>(std::ceil(D / grid_dt)) + 1;
-      const Eigen::MatrixXd g = resample(s, norm, 0.0, D, ng);
-      const double h = D / ng;
-      const int periods = static_cast<int>(std::floor(D / (period * 1.03)));
-      const int quarter = std::max(2, static_cast<int>(std::lround(0.25 * period / h)));
-      auto seam_of = [&](int si, int li) {
-        double seam = 0.0;
-        for (int q = 0; q < quarter; ++q) seam += (g.col(si + q) - g.col(si + li + q)).squaredNorm();
-        return seam / quarter;
-      };
-      double best = 1e300;
-      int best_si = -1, best_li = 0;
-      loop_start = 0.0;
-      loop_length = std::max(1, periods) * period;
-      for (int n_p = std::max(2, periods); n_p >= std::max(2, periods - 1); --n_p) {
-        for (int li = static_cast<int>(std::floor(n_p * period * 0.97 / h)); li <= static_cast<int>(std::ceil(n_p * period * 1.03 / h)); ++li) {
-          for (int si = 0; si + li + quarter < ng; si += std::max(1, quarter / 4)) {
-            // Prefer longer windows slightly: they hold more of the demonstration.
-            const double seam = seam_of(si, li) * (1.0 + 0.02 * (periods - n_p));
-            if (seam < best) {
-              best = seam;
-              best_si = si;
-              best_li = li;
-            }
-          }
-        }
-      }
-      if (best_si >= 0) {
-        // The grid quantises the length to h (up to 1/64 period): a loop that long is off by a
-        // fraction of a period at every pass, and the oscillators lock to the loop instead of the
-        // signal (a frequency bias of that fraction over the number of periods). The seam is
-        // quadratic in the length near its minimum: take the vertex of the parabola through the
-        // best length and its two neighbours.
-        double offset = 0.0;
-        if (best_li > 1 && best_si + best_li + 1 + quarter < ng) {
-          const double sm = seam_of(best_si, best_li - 1), s0 = seam_of(best_si, best_li),
-                       sp = seam_of(best_si, best_li + 1);
-          const double curvature = sm - 2.0 * s0 + sp;
-          if (curvature > 0.0) offset = std::clamp(0.5 * (sm - sp) / curvature, -0.5, 0.5);
-        }
-        loop_start = best_si * h;
-        loop_length = (best_li + offset) * h;
-      }
+    const double phi_end_round = phi_end;
+    if (switch_signal && back_to_original) {
+      cur = &s;
+      warped = false;
+    } else if (switch_signal) {
+      warp_times.swap(next_times);
+      warp_values.swap(next_values);
+      warped_view = SignalView{warp_times.data(), warp_values.data(), static_cast<int>(warp_times.size()), C};
+      cur = &warped_view;
+      warped = true;
     }
+    splice_loop(*cur, norm, period, fs, &loop_start, &loop_length);
     // Phases of the suggestions refer to the end of this round; the next round replays the loop
     // from its start, so advance them to the phase the signal has there.
-    const double u_next = loop_start;  // loop time at the start of the next round
-    const double u_now = std::fmod(round_time, result->rounds.back().loop_length) + result->rounds.back().loop_start;
-    const double shift = u_next - u_now;  // seconds from now to the matching point of the signal
-    for (int c = 0; c < C; ++c)
-      for (Suggestion& g : next[static_cast<size_t>(c)]) g.th = wrap_pi(g.th + g.w * shift);
+    // On a new signal (a tempo-corrected copy), the cycle's phase at the new loop start is the
+    // tracked one (the copy's phase grows at the mean rate from phase0).
+    if (switch_signal) {
+      const double advance = next_phase0 + next_slope * loop_start - phi_end_round;
+      for (int c = 0; c < C; ++c)
+        for (Suggestion& g : next[static_cast<size_t>(c)])
+          g.th = wrap_pi(g.th + (g.harmonic > 0 ? g.harmonic : g.w / wf) * advance);
+    } else {
+      const double u_next = loop_start;  // loop time at the start of the next round
+      const double u_now = std::fmod(round_time, result->rounds.back().loop_length) + result->rounds.back().loop_start;
+      const double shift = u_next - u_now;  // seconds from now to the matching point of the signal
+      for (int c = 0; c < C; ++c)
+        for (Suggestion& g : next[static_cast<size_t>(c)]) g.th = wrap_pi(g.th + g.w * shift);
+    }
 
     suggest = std::move(next);
     ref_channel = next_ref_channel;
@@ -858,6 +893,8 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
     e["fundamental"] = rr.fundamental;
     e["error"] = rr.error;
     e["channel_error"] = rr.channel_error;
+    e["tempo_deviation"] = rr.tempo_deviation;
+    e["tempo_warped"] = rr.tempo_warped;
     e["decision"] = rr.decision;
     log.push_back(e);
   }

@@ -387,6 +387,8 @@ def _learn_rsl(t, x, names, ref, options, progress, source):
             "loop": (r.loop_start, r.loop_length),
             "epsilon": r.epsilon,
             "reference_channel": names[r.reference_channel],
+            "tempo_deviation": r.tempo_deviation,
+            "tempo_warped": r.tempo_warped,
             "decision": r.decision,
             "best": r.index == best,
         })

@@ -79,6 +79,8 @@ struct RslRound {
   double fundamental = 0.0;  ///< rad/s, 0 when none was found
   double error = 1.0;        ///< waveform error of the round's frozen pattern (RMS / std)
   std::vector<double> channel_error;
+  double tempo_deviation = 0.0;  ///< largest phase (rad) of the tracked beat off a steady one
+  bool tempo_warped = false;     ///< learned a copy of the demonstration at its mean tempo
   std::string decision;      ///< why another round followed, or why the loop stopped
   History history;           ///< decimated learner state of the round
   std::vector<int> history_channel;  ///< channel of each history column
