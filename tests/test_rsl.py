@@ -138,6 +138,27 @@ def test_rounds_are_logged_and_stored_in_the_pattern():
     stored = result.pattern.provenance["rounds"]
     assert [r["round"] for r in stored] == [r["round"] for r in result.rounds]
     assert stored[0]["error"] == pytest.approx(result.rounds[0]["error"])
+    assert [r["integrator"] for r in stored] == [r["integrator"] for r in result.rounds]
+    assert all(r["integrator"] == "rk4" for r in result.rounds)  # the default
+    assert all(r["tempo_warped"] is False for r in stored)
+
+
+def test_auto_integrator_takes_rk4_only_for_rounds_with_fast_oscillators():
+    t = np.arange(0.0, 20.0, 1 / 30)
+    slow = pcpg.learn(t, np.sin(2 * np.pi * 0.7 * t) + 0.3 * np.sin(2 * np.pi * 1.4 * t), integrator="auto")
+    # round 0 spreads up to a quarter of 30 Hz (47 rad/s: 0.047 rad a step at 1 ms); the later
+    # rounds hold 0.7 and 1.4 Hz only
+    assert [r["integrator"] for r in slow.rounds] == ["euler"] * len(slow.rounds)
+    rate = 200.0
+    t = np.arange(0.0, 20.0, 1 / rate)
+    fast = pcpg.learn(t, sum(np.sin(2 * np.pi * 2.5 * k * t + k) / k for k in range(1, 7)), integrator="auto")
+    assert fast.rounds[0]["integrator"] == "rk4"  # spread up to 50 Hz
+    assert fast.rounds[-1]["integrator"] == "rk4"  # 6 x 2.5 Hz: 0.094 rad a step
+    euler = pcpg.learn(t, sum(np.sin(2 * np.pi * 2.5 * k * t + k) / k for k in range(1, 7)), integrator="euler")
+    assert {r["integrator"] for r in euler.rounds} == {"euler"}
+    pool = pcpg.learn(t, np.sin(2 * np.pi * 1.0 * t), method="pool", initial_frequencies=[6.0, 60.0],
+                      integrator="auto", learn_time=20.0)
+    assert pool.options["integrator"] == "rk4"
 
 
 def test_deterministic_for_a_seed_and_progress_reported():

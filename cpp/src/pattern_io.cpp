@@ -85,11 +85,12 @@ std::string pattern_to_json(const Pattern& pattern, int indent) {
     channels.push_back({{"name", ch.name}, {"offset", ch.offset}, {"components", components}});
   }
   doc["channels"] = channels;
-  // Provenance is free-form; text that is not a JSON object of bounded depth is written as {}.
+  // Provenance is free-form. Text that is not a JSON object of bounded depth is kept, as the
+  // string {"text": ...}, so that reading the file back neither fails nor loses it.
   json provenance = json::parse(pattern.provenance(), nullptr, false);
   if (provenance.is_discarded() || !provenance.is_object() ||
       nesting_depth(provenance, kMaxProvenanceDepth) > kMaxProvenanceDepth)
-    provenance = json::object();
+    provenance = json{{"text", pattern.provenance()}};
   doc["provenance"] = std::move(provenance);
   return doc.dump(indent);
 }

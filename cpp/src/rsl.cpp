@@ -404,7 +404,11 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
     for (int c = 0; c < C; ++c) counts[static_cast<size_t>(c)] = static_cast<int>(suggest[static_cast<size_t>(c)].size());
     LearnerOptions lo;
     lo.gains = o.gains;
-    lo.integrator = o.integrator;
+    double fastest = 0.0;
+    for (const auto& list : suggest)
+      for (const Suggestion& g : list) fastest = std::max(fastest, g.w);
+    lo.integrator = fastest * o.dt > o.rk4_above_phase_step ? Integrator::RK4 : o.integrator;
+    rec.integrator = lo.integrator;
     lo.reference_channel = ref_channel;
     // Fast frequency adaptation until the fundamental has settled, the given gains after.
     rec.epsilon = fundamental_stable ? o.gains.epsilon : o.first_round_epsilon;
@@ -893,6 +897,7 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
     e["fundamental"] = rr.fundamental;
     e["error"] = rr.error;
     e["channel_error"] = rr.channel_error;
+    e["integrator"] = rr.integrator == Integrator::RK4 ? "rk4" : "euler";
     e["tempo_deviation"] = rr.tempo_deviation;
     e["tempo_warped"] = rr.tempo_warped;
     e["decision"] = rr.decision;

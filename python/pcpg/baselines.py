@@ -32,7 +32,7 @@ import numpy as np
 
 from . import _core
 from .errors import LearningError, NoRhythmError
-from .learning import DEFAULT_BAND_HZ, LearnHistory, _check_dt, _INTEGRATORS, _version
+from .learning import DEFAULT_BAND_HZ, LearnHistory, _check_dt, _INTEGRATORS, _version, resolve_integrator
 from .pattern import Pattern
 
 __all__ = ["estimate_period", "fit_fourier", "AFS_DEFAULTS", "FOURIER_DEFAULTS"]
@@ -139,6 +139,8 @@ def learn_afs(t, x, names, mean, scale, ref, options, initial_frequencies, learn
     if not 0 <= tail_fraction < 1:
         raise LearningError(f"tail_fraction must lie in [0, 1), got {tail_fraction!r}")
     dt = float(options["dt"])
+    # the fastest term of the series turns at m w0 (the phase oscillator itself at w0)
+    options["integrator"] = resolve_integrator(options["integrator"], m * w0, dt)
     _check_dt(dt, 2 * w0, options["integrator"])
     options.update(harmonics=m, coupling=float(o["coupling"]), learning_rate=float(o["learning_rate"]),
                    initial_frequency=w0, splice_fraction=split, tail_fraction=tail_fraction,

@@ -131,6 +131,17 @@ def _as_signal(time, signals, names):
     return np.ascontiguousarray(t), np.ascontiguousarray(x), names
 
 
+AUTO_RK4_ABOVE = 0.05  # rad per step; see learn(integrator=...)
+
+
+def resolve_integrator(name, w_max, dt):
+    """``"auto"`` -> ``"rk4"`` when the fastest oscillator (w_max, rad/s) turns more than
+    AUTO_RK4_ABOVE rad per step of dt, else ``"euler"``; other names are returned as given."""
+    if name != "auto":
+        return name
+    return "rk4" if w_max * dt > AUTO_RK4_ABOVE else "euler"
+
+
 def _check_dt(dt, w_max, integrator):
     if not (np.isfinite(dt) and dt > 0):
         raise LearningError(f"dt must be a finite time > 0 s, got {dt!r}")
@@ -197,11 +208,13 @@ def learn(
         Simulated learning time in seconds (``"pool"``); the recording is replayed as a loop.
     dt : float
         Integration step (s).
-    integrator : {"rk4", "euler"}
-        RK4 by default: at dt = 1 ms Euler's phase error on a high harmonic (|w| dt ~ 0.1, the
-        sixth harmonic of 3 Hz) detunes the weaker harmonics by ~1e-4, and a detuned oscillator
-        locks with a phase lag that shows in the waveform (5x the error on six-harmonic signals).
-        Euler costs about 40 % of the wall time.
+    integrator : {"rk4", "auto", "euler"}
+        RK4 by default. At |w| dt ~ 0.1 (the sixth harmonic of 3 Hz at 1 ms) Euler's phase error
+        detunes the weaker harmonics by ~1e-4, and a detuned oscillator locks with a phase lag
+        (six-harmonic signals: waveform error 0.028 against 0.002 with RK4; 5 % noise: 0.016
+        against 0.007). Euler is about three times faster. ``"auto"``: RK4 wherever the fastest
+        oscillator turns more than 0.05 rad per step (for rsl round by round; the round log
+        names the integrator), Euler elsewhere: as fast as Euler on slow joint motion.
     band : (float, float)
         Plausible band of the fundamental in Hz.
     gains : dict, optional
@@ -235,8 +248,8 @@ def learn(
     LearnResult
     """
     t, x, names = _as_signal(time, signals, names)
-    if integrator not in _INTEGRATORS:
-        raise LearningError(f"integrator must be one of {sorted(_INTEGRATORS)}, got {integrator!r}")
+    if integrator not in (*_INTEGRATORS, "auto"):
+        raise LearningError(f"integrator must be one of {sorted([*_INTEGRATORS, 'auto'])}, got {integrator!r}")
     g = dict(gamma=8.0, mu=1.0, epsilon=0.9, eta=0.5, tau=2.0)
     if gains:
         unknown = set(gains) - set(g)
@@ -305,6 +318,7 @@ def _learn_pool(t, x, names, mean, scale, ref, options, oscillators, initial_fre
         raise LearningError("initial_frequencies must be finite and > 0 rad/s")
     if not (np.isfinite(learn_time) and learn_time > 0):
         raise LearningError(f"learn_time must be > 0 s, got {learn_time!r}")
+    options["integrator"] = resolve_integrator(options["integrator"], float(w.max()), options["dt"])
     _check_dt(options["dt"], float(w.max()), options["integrator"])
     options.update(oscillators=n, learn_time=float(learn_time), initial_frequencies=w.tolist())
 
@@ -341,7 +355,7 @@ def _learn_rsl(t, x, names, ref, options, progress, source):
         raise LearningError("max_rounds must be >= 1")
     if not options["tolerance"] > 0:
         raise LearningError("tolerance must be > 0")
-    _check_dt(options["dt"], 2 * 2 * np.pi * hi, options["integrator"])
+    _check_dt(options["dt"], 2 * 2 * np.pi * hi, "euler" if options["integrator"] == "auto" else options["integrator"])
     o = _core.RslOptions()
     o.band_low, o.band_high = 2 * np.pi * lo, 2 * np.pi * hi
     o.initial_oscillators = options["initial_oscillators"]
@@ -350,7 +364,8 @@ def _learn_rsl(t, x, names, ref, options, progress, source):
     o.tolerance = options["tolerance"]
     o.round_periods = options["round_periods"]
     o.dt = float(options["dt"])
-    o.integrator = _INTEGRATORS[options["integrator"]]
+    o.integrator = _INTEGRATORS["rk4" if options["integrator"] == "rk4" else "euler"]
+    o.rk4_above_phase_step = AUTO_RK4_ABOVE if options["integrator"] == "auto" else float("inf")
     o.gains = _core.LearningGains(**options["gains"])
     o.seed = options["seed"]
     o.record_interval = float(options["record_interval"])
@@ -386,6 +401,7 @@ def _learn_rsl(t, x, names, ref, options, progress, source):
             "simulated_time": r.duration,
             "loop": (r.loop_start, r.loop_length),
             "epsilon": r.epsilon,
+            "integrator": "rk4" if r.integrator == _core.Integrator.RK4 else "euler",
             "reference_channel": names[r.reference_channel],
             "tempo_deviation": r.tempo_deviation,
             "tempo_warped": r.tempo_warped,

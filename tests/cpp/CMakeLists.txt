@@ -9,7 +9,7 @@ add_executable(pcpg_tests
   test_pattern.cpp
   test_pattern_io.cpp
   test_generator.cpp)
-target_link_libraries(pcpg_tests PRIVATE pcpg::pcpg pcpg_options GTest::gtest_main)
+target_link_libraries(pcpg_tests PRIVATE pcpg::pcpg pcpg_options nlohmann_json::nlohmann_json GTest::gtest_main)
 gtest_discover_tests(pcpg_tests DISCOVERY_MODE PRE_TEST)
 
 # The real-time proof (test_realtime.cpp) with operator new and malloc counted, against the

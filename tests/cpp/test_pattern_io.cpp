@@ -13,6 +13,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "pcpg/pattern.hpp"
 #include "pcpg/pattern_io.hpp"
 #include "test_patterns.hpp"
@@ -303,6 +305,18 @@ TEST(PatternIO, FuzzNeverCrashes) {
   }
   EXPECT_GT(failed, iterations / 2);
   RecordProperty("accepted", static_cast<int>(ok));
+}
+
+TEST(PatternIO, ProvenanceThatIsNotAJsonObjectIsKeptAsText) {
+  const auto p = pcpg_test::random_pattern(1, 2, 3);
+  for (const std::string text : {std::string("recorded on the lab PC"), std::string("[1, 2]"),
+                                 std::string("{\"a\":") + std::string(600, '[') + std::string(600, ']') + "}"}) {
+    const pcpg::Pattern q(p->fundamental(), p->all_channels(), text);
+    Ptr back;
+    std::string message;
+    ASSERT_EQ(pcpg::pattern_from_json(pcpg::pattern_to_json(q), &back, &message), Result::Ok) << message;
+    EXPECT_EQ(back->provenance(), nlohmann::json({{"text", text}}).dump());
+  }
 }
 
 TEST(PatternIO, DeeplyNestedInputIsRejectedWithoutRecursion) {

@@ -19,6 +19,7 @@
 
 #include <Eigen/Core>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -50,9 +51,13 @@ struct RslOptions {
   /// wrong multiples of it (seen as a 2-3 % frequency error at a missing 0.3 Hz fundamental).
   double phase_coupling = 0.0;
   double dt = 1e-3;
-  /// RK4: at dt = 1 ms Euler's phase error on a high harmonic (|w| dt ~ 0.1) detunes weak
-  /// harmonics by ~1e-4, and a detuned oscillator locks with a phase lag.
+  /// RK4 by default: at dt = 1 ms Euler's phase error detunes weak high harmonics by ~1e-4
+  /// (|w| dt ~ 0.1), and a detuned oscillator locks with a phase lag (a six-harmonic signal:
+  /// waveform error 0.028 against 0.002); Euler runs about three times faster.
   Integrator integrator = Integrator::RK4;
+  /// With `integrator` Euler: a round whose fastest oscillator turns more than this (rad) per
+  /// step integrates with RK4 all the same. Infinity (the default): never.
+  double rk4_above_phase_step = std::numeric_limits<double>::infinity();
   LearningGains gains{};
   double prune_amplitude = 0.02;     ///< in units of the channel's amplitude (normalised)
   double merge_tolerance = 0.02;     ///< relative frequency difference to merge
@@ -71,6 +76,7 @@ struct RslRound {
   double duration = 0.0;     ///< simulated s of the round
   double loop_start = 0.0, loop_length = 0.0;  ///< replayed window (s from the first sample)
   double epsilon = 0.0;
+  Integrator integrator = Integrator::Euler;  ///< the round's integrator
   int reference_channel = 0;
   std::vector<std::vector<double>> start_frequencies;  ///< per channel, rad/s
   std::vector<std::vector<double>> frequencies;        ///< per channel after merging and pruning
