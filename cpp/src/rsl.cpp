@@ -8,11 +8,13 @@
 #include <sstream>
 
 #include "pcpg/math.hpp"
+#include "golden.hpp"
 #include "tempo.hpp"
 
 namespace pcpg {
 namespace {
 
+using detail::golden_section_min;
 using detail::periodicity;
 using detail::propose_constant_tempo;
 using detail::resample;
@@ -194,18 +196,9 @@ double round_waveform_error(const Pattern& pattern, const Normalization& norm, c
       return total;
     };
     {
-      const double golden = 0.5 * (std::sqrt(5.0) - 1.0);
-      double lo = kTwoPi * (best_shift - 1) / bins, hi = kTwoPi * (best_shift + 1) / bins;
-      double m1 = hi - golden * (hi - lo), m2 = lo + golden * (hi - lo);
-      double f1 = shifted(m1, &err2), f2 = shifted(m2, &err2);
-      for (int it = 0; it < 40 && hi - lo > 1e-9; ++it) {
-        if (f1 < f2) {
-          hi = m2; m2 = m1; f2 = f1; m1 = hi - golden * (hi - lo); f1 = shifted(m1, &err2);
-        } else {
-          lo = m1; m1 = m2; f1 = f2; m2 = lo + golden * (hi - lo); f2 = shifted(m2, &err2);
-        }
-      }
-      const double total = shifted(0.5 * (lo + hi), &err2);
+      const double shift = golden_section_min([&](double sh) { return shifted(sh, &err2); },
+                                              kTwoPi * (best_shift - 1) / bins, kTwoPi * (best_shift + 1) / bins, 1e-9);
+      const double total = shifted(shift, &err2);
       if (total < best) e_sum = (err2.array() / bins / var.array()).sqrt();
     }
     double weights = 0.0;

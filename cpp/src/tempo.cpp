@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "golden.hpp"
 #include "pcpg/math.hpp"
 
 namespace pcpg::detail {
@@ -105,7 +106,6 @@ PhaseTrack track_phase(const SignalView& s, const Normalization& norm, const std
   double misfit = 0.0;
   int windows = 0;
   double prev = 0.0;
-  const double golden = 0.5 * (std::sqrt(5.0) - 1.0);
   for (int centre = half; centre + half <= n; centre += W / 2) {
     const bool first = track.time.empty();
     const double predicted = first ? 0.0 : prev + wf * (W / 2) * h;
@@ -119,17 +119,8 @@ PhaseTrack track_phase(const SignalView& s, const Normalization& norm, const std
         best_phi = phi;
       }
     }
-    double lo = best_phi - kPi / 16.0, hi = best_phi + kPi / 16.0;
-    double m1 = hi - golden * (hi - lo), m2 = lo + golden * (hi - lo);
-    double f1 = cost(centre, m1), f2 = cost(centre, m2);
-    while (hi - lo > 1e-4) {
-      if (f1 < f2) {
-        hi = m2; m2 = m1; f2 = f1; m1 = hi - golden * (hi - lo); f1 = cost(centre, m1);
-      } else {
-        lo = m1; m1 = m2; f1 = f2; m2 = lo + golden * (hi - lo); f2 = cost(centre, m2);
-      }
-    }
-    prev = 0.5 * (lo + hi);
+    prev = golden_section_min([&](double phi) { return cost(centre, phi); }, best_phi - kPi / 16.0,
+                              best_phi + kPi / 16.0, 1e-4);
     best = std::min(best, cost(centre, prev));
     double var = 0.0;
     for (int a = 0; a < A; ++a) {
