@@ -123,7 +123,8 @@ def test_learn_writes_a_pattern_and_the_rounds_table(learned, recording):
     assert lines[0].split()[:2] == ["round", "oscillators"]
     assert "fundamental" in lines[0] and "error" in lines[0] and "decision" in lines[0]
     rounds = p.provenance["rounds"]
-    assert sum(1 for ln in lines if ln.strip()[:1].isdigit()) == len(rounds)
+    # one row a round (long decisions continue on indented lines, blank under the round column)
+    assert sum(1 for ln in lines if ln[:5].strip()[:1].isdigit()) == len(rounds)
     assert f"{true_hz:.2f}" in r.stdout or f"{p.frequency_hz:.3f} Hz" in r.stdout
     assert f"wrote {out}" in r.stdout
     assert not [n for n in _listing(out.parent) if n.startswith(".")], "temporary files left behind"
@@ -409,6 +410,20 @@ def test_rounds_table_marks_the_kept_round():
     assert lines[2].lstrip().startswith("1*")
     assert "16 (8/joint) -> 4" in lines[1]
     assert "stop: error under tolerance" in lines[2]
+
+
+def test_rounds_table_wraps_long_decisions_under_their_column():
+    from pcpg.cli import rounds_table
+
+    decision = ("next round: fundamental moved to 1.82 Hz; error 0.0763 above tolerance; 9 oscillator(s) "
+                "suggested where the residual holds energy; loop spliced at a whole number of periods")
+    rounds = [{"round": 0, "oscillators": [8], "frequencies": [[1, 2]], "fundamental": 2 * np.pi, "error": 0.3,
+               "decision": decision}]
+    lines = rounds_table(rounds, width=100).splitlines()
+    column = lines[0].index("decision")
+    assert len(lines) > 2 and all(len(ln) <= 100 for ln in lines)
+    assert all(ln[:column].strip() == "" for ln in lines[2:])
+    assert " ".join(ln[column:] for ln in lines[1:]) == decision
 
 
 def test_console_script_is_declared_and_installed():

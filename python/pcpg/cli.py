@@ -24,6 +24,7 @@ import os
 import shutil
 import sys
 import tempfile
+import textwrap
 import time
 import traceback
 from pathlib import Path
@@ -327,8 +328,9 @@ def _mark_best(rounds: Sequence[dict], best: int | None) -> list[dict]:
     return [dict(r, best=_round_value(r, "round", "index", default=i) == best) for i, r in enumerate(rounds)]
 
 
-def rounds_table(rounds: Sequence[dict]) -> str:
-    """The repeated suggestion rounds as a text table."""
+def rounds_table(rounds: Sequence[dict], width: int | None = None) -> str:
+    """The repeated suggestion rounds as a text table; the decisions wrap to ``width`` columns
+    (default: the terminal's, at least 40 for the decision), continued under their column."""
     head = ("round", "oscillators (started -> kept)", "fundamental", "error", "decision")
     rows = []
     for i, r in enumerate(rounds):
@@ -346,8 +348,14 @@ def rounds_table(rounds: Sequence[dict]) -> str:
         ))
     widths = [max(len(h), *(len(row[k]) for row in rows)) if rows else len(h) for k, h in enumerate(head)]
     lines = ["  ".join(h if k == 4 else h.rjust(widths[k]) for k, h in enumerate(head))]
+    indent = sum(widths[:4]) + 2 * 4
+    if width is None:
+        width = shutil.get_terminal_size((100, 24)).columns
+    room = max(40, width - indent)
     for row in rows:
-        lines.append("  ".join(c if k == 4 else c.rjust(widths[k]) for k, c in enumerate(row)))
+        decision = textwrap.wrap(row[4], room, break_long_words=False, break_on_hyphens=False) or [""]
+        lines.append("  ".join(c if k == 4 else c.rjust(widths[k]) for k, c in enumerate((*row[:4], decision[0]))))
+        lines.extend(" " * indent + more for more in decision[1:])
     if any(r.get("best") for r in rounds):
         lines.append("(* the round whose pattern is kept; error: RMS over one cycle / standard deviation)")
     return "\n".join(lines)
