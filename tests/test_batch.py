@@ -157,5 +157,10 @@ def test_cli_usage_errors(tmp_path, capsys):
     assert "no such directory" in capsys.readouterr().err
     with pytest.raises(SystemExit):
         parser.parse_args(["learn-batch", str(tmp_path), "-o", "x", "--workers", "0"])
+    args = parser.parse_args(["learn-batch", str(tmp_path), "-o", str(tmp_path / "o"), "--method", "fourier",
+                              "--integrator", "auto"])
+    assert run(args) == 1
+    assert "--integrator does not apply to --method fourier" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
     with pytest.raises(pcpg.PcpgError, match="sets source itself"):
         learn_batch(tmp_path, tmp_path / "o", progress=False, **{"source": {}})

@@ -148,6 +148,20 @@ def test_learn_other_methods(work, recording, method):
     assert pcpg.Pattern.load(out).provenance["method"] == method
 
 
+def test_learn_integrator_is_passed_on_and_refused_for_the_fit(work, recording):
+    out = work / "auto.json"
+    r = run("learn", recording[0], "--arms", "right", "--joints", "RShoulderPitch", "--integrator", "euler", "-o", out)
+    assert r.returncode == 0, r.stderr
+    import pcpg
+
+    provenance = pcpg.Pattern.load(out).provenance
+    assert provenance["options"]["integrator"] == "euler"
+    assert {r["integrator"] for r in provenance["rounds"]} == {"euler"}
+    r = run("learn", recording[0], "--method", "fourier", "--integrator", "rk4", "-o", work / "no.json")
+    assert r.returncode == 1 and "--integrator does not apply to --method fourier" in r.stderr
+    assert not (work / "no.json").exists()
+
+
 def test_learn_quiet_prints_nothing(work, recording):
     out = work / "quiet.json"
     r = run("learn", recording[0], "--arms", "left", "--joints", "LShoulderPitch", "--quiet", "-o", out)

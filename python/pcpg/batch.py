@@ -571,6 +571,9 @@ def add_parser(subparsers, parents: Iterable[argparse.ArgumentParser] = ()) -> a
     p.add_argument("--mirror", action="store_true", help="the robot mirrors the person")
     p.add_argument("--method", choices=("rsl", "pool", "afs", "fourier"), default="rsl",
                    help="learning method (default: rsl)")
+    p.add_argument("--integrator", choices=("rk4", "auto", "euler"), default=None,
+                   help="oscillator integration (rsl, pool, afs; default rk4); auto is about three times "
+                        "faster on joint motion")
     p.set_defaults(func=_cli_func)
     return p
 
@@ -598,10 +601,17 @@ def run(args) -> int:
     load = {"arms": args.arms, "mirror": bool(args.mirror)}
     if args.format:
         load["format"] = args.format
+    learn_options = {"method": args.method}
+    if getattr(args, "integrator", None) is not None:
+        if args.method == "fourier":
+            print("pcpg learn-batch: error: --integrator does not apply to --method fourier (an offline fit)",
+                  file=sys.stderr, flush=True)
+            return 1
+        learn_options["integrator"] = args.integrator
     try:
         report = learn_batch(args.directory, args.output, workers=args.workers, scheduler=args.scheduler,
                              pattern=args.pattern, load_options=load, progress=verbosity >= 0 and sys.stderr,
-                             method=args.method)
+                             **learn_options)
     except (PcpgError, OSError) as exc:
         print(f"pcpg learn-batch: error: {_one_line(exc)}", file=sys.stderr, flush=True)
         return 1

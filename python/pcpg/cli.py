@@ -427,6 +427,10 @@ def cmd_learn(args, console: Console) -> int:
         unused = [k for k in options if k != "band"]
         if unused:
             raise _UserError(f"--{unused[0].replace('_', '-')} applies to --method rsl only")
+    if args.integrator is not None:
+        if args.method == "fourier":
+            raise _UserError("--integrator does not apply to --method fourier (an offline fit)")
+        options["integrator"] = args.integrator
     try:
         result = _learn(demo, args.method, console, **options)
     except LearningError as exc:
@@ -748,6 +752,10 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--max-rounds", type=_positive(int), metavar="N", help="budget of rounds (default: 6)")
     g.add_argument("--tolerance", type=_positive(), metavar="X",
                    help="waveform error under which the rounds may stop (default: 0.05)")
+    p.add_argument("--integrator", choices=("rk4", "auto", "euler"), default=None,
+                   help="oscillator integration (rsl, pool, afs): rk4 (default): accurate on fast harmonics; "
+                        "auto: Euler where the oscillators turn slowly, about three times faster on joint motion; "
+                        "euler")
     p.add_argument("-o", "--output", default="pattern.json", metavar="PATTERN.json",
                    help="pattern file to write (default: pattern.json)")
     p.add_argument("--report", metavar="DIR",
