@@ -143,6 +143,20 @@ def test_rounds_are_logged_and_stored_in_the_pattern():
     assert all(r["tempo_warped"] is False for r in stored)
 
 
+def test_the_logged_round_error_is_the_waveform_error():
+    # six harmonics of 2.9 Hz: a best shift quantised to a grid of the cycle would cost up to
+    # k pi / bins of each harmonic and read several times the true error
+    w = 2 * np.pi * 2.9
+    rng = np.random.default_rng(11)
+    sig = harmonic_signal(w, range(1, 7), rng.uniform(0.3, 1.0, 6), rng.uniform(0, 2 * np.pi, 6))
+    t, x = _sampled(sig, 20.0, 140.0)
+    result = pcpg.learn(t, x)
+    kept = next(r for r in result.rounds if r["best"])
+    true_error = waveform_error(result.pattern, 0, sig, w)
+    assert true_error < 0.02
+    assert kept["error"] == pytest.approx(true_error, abs=0.003)
+
+
 def test_auto_integrator_takes_rk4_only_for_rounds_with_fast_oscillators():
     t = np.arange(0.0, 20.0, 1 / 30)
     slow = pcpg.learn(t, np.sin(2 * np.pi * 0.7 * t) + 0.3 * np.sin(2 * np.pi * 1.4 * t), integrator="auto")

@@ -135,83 +135,79 @@ double round_waveform_error(const Pattern& pattern, const Normalization& norm, c
                             const Eigen::VectorXd& weight, const Eigen::MatrixXd& full, double loop_length,
                             double u_end, double period, std::vector<double>* channel_error) {
   const int nf = static_cast<int>(full.cols());
-  double sq = 0.0;
-  {
-    const int bins = 128;
-    const int A = static_cast<int>(active.size());
-    const int cycles = std::max(1, std::min(5, static_cast<int>(std::floor(loop_length / period))));
-    Eigen::MatrixXd cycle(A, bins), ref(A, bins);
-    for (int a = 0; a < A; ++a)
-      for (int bin = 0; bin < bins; ++bin)
-        cycle(a, bin) = (pattern.evaluate(active[static_cast<size_t>(a)], kTwoPi * bin / bins) -
-                         norm.mean[active[static_cast<size_t>(a)]]) / norm.scale[active[static_cast<size_t>(a)]];
-    // The reference cycle: the last periods of the demonstration averaged, which keeps its
-    // shape and averages out sensor noise and cycle-to-cycle jitter.
-    ref.setZero();
-    for (int m = 0; m < cycles; ++m)
-      for (int bin = 0; bin < bins; ++bin) {
-        const double back = (m + 1) * period - period * bin / bins;  // seconds before the end
-        const double u = std::fmod(u_end - back + 8.0 * loop_length, loop_length);
-        const double pos = u / loop_length * nf;
-        const int i0 = static_cast<int>(std::floor(pos)) % nf, i1 = (i0 + 1) % nf;
-        for (int a = 0; a < A; ++a) {
-          const int c = active[static_cast<size_t>(a)];
-          ref(a, bin) += (full(c, i0) + (pos - std::floor(pos)) * (full(c, i1) - full(c, i0))) / cycles;
-        }
-      }
-    Eigen::VectorXd var(A);
-    for (int a = 0; a < A; ++a) var[a] = std::max(1e-12, (ref.row(a).array() - ref.row(a).mean()).square().mean());
-    // The best shift on the bin grid first, then refined between the neighbouring bins: a
-    // shift quantised to 1/128 period alone costs up to 1.2 % per harmonic order (k pi / 128).
-    double best = 1e300;
-    int best_shift = 0;
-    Eigen::VectorXd e_sum = Eigen::VectorXd::Zero(A), err2(A);
-    for (int shift = 0; shift < bins; ++shift) {
-      err2.setZero();
-      for (int bin = 0; bin < bins; ++bin)
-        for (int a = 0; a < A; ++a) {
-          const double d = cycle(a, (bin + shift) % bins) - ref(a, bin);
-          err2[a] += d * d;
-        }
-      double total = 0.0;
-      for (int a = 0; a < A; ++a) total += weight[active[static_cast<size_t>(a)]] * err2[a] / var[a];
-      if (total < best) {
-        best = total;
-        best_shift = shift;
-        e_sum = (err2.array() / bins / var.array()).sqrt();
-      }
-    }
-    // Golden-section search over the shift (radians of the fundamental's phase).
-    auto shifted = [&](double shift, Eigen::VectorXd* e) {
-      e->setZero();
+  const int bins = 128;
+  const int A = static_cast<int>(active.size());
+  const int cycles = std::max(1, std::min(5, static_cast<int>(std::floor(loop_length / period))));
+  Eigen::MatrixXd cycle(A, bins), ref(A, bins);
+  for (int a = 0; a < A; ++a)
+    for (int bin = 0; bin < bins; ++bin)
+      cycle(a, bin) = (pattern.evaluate(active[static_cast<size_t>(a)], kTwoPi * bin / bins) -
+                       norm.mean[active[static_cast<size_t>(a)]]) / norm.scale[active[static_cast<size_t>(a)]];
+  // The reference cycle: the last periods of the demonstration averaged, which keeps its
+  // shape and averages out sensor noise and cycle-to-cycle jitter.
+  ref.setZero();
+  for (int m = 0; m < cycles; ++m)
+    for (int bin = 0; bin < bins; ++bin) {
+      const double back = (m + 1) * period - period * bin / bins;  // seconds before the end
+      const double u = std::fmod(u_end - back + 8.0 * loop_length, loop_length);
+      const double pos = u / loop_length * nf;
+      const int i0 = static_cast<int>(std::floor(pos)) % nf, i1 = (i0 + 1) % nf;
       for (int a = 0; a < A; ++a) {
         const int c = active[static_cast<size_t>(a)];
-        for (int bin = 0; bin < bins; ++bin) {
-          const double d = (pattern.evaluate(c, kTwoPi * bin / bins + shift) - norm.mean[c]) / norm.scale[c] - ref(a, bin);
-          (*e)[a] += d * d;
-        }
+        ref(a, bin) += (full(c, i0) + (pos - std::floor(pos)) * (full(c, i1) - full(c, i0))) / cycles;
       }
-      double total = 0.0;
-      for (int a = 0; a < A; ++a) total += weight[active[static_cast<size_t>(a)]] * (*e)[a] / var[a];
-      return total;
-    };
-    {
-      const double shift = golden_section_min([&](double sh) { return shifted(sh, &err2); },
-                                              kTwoPi * (best_shift - 1) / bins, kTwoPi * (best_shift + 1) / bins, 1e-9);
-      const double total = shifted(shift, &err2);
-      if (total < best) e_sum = (err2.array() / bins / var.array()).sqrt();
     }
-    double weights = 0.0;
+  Eigen::VectorXd var(A);
+  for (int a = 0; a < A; ++a) var[a] = std::max(1e-12, (ref.row(a).array() - ref.row(a).mean()).square().mean());
+  // The best shift on the bin grid first, then refined between the neighbouring bins: a
+  // shift quantised to 1/128 period alone costs up to 1.2 % per harmonic order (k pi / 128).
+  double best = 1e300;
+  int best_shift = 0;
+  Eigen::VectorXd e_sum = Eigen::VectorXd::Zero(A), err2(A);
+  for (int shift = 0; shift < bins; ++shift) {
+    err2.setZero();
+    for (int bin = 0; bin < bins; ++bin)
+      for (int a = 0; a < A; ++a) {
+        const double d = cycle(a, (bin + shift) % bins) - ref(a, bin);
+        err2[a] += d * d;
+      }
+    double total = 0.0;
+    for (int a = 0; a < A; ++a) total += weight[active[static_cast<size_t>(a)]] * err2[a] / var[a];
+    if (total < best) {
+      best = total;
+      best_shift = shift;
+      e_sum = (err2.array() / bins / var.array()).sqrt();
+    }
+  }
+  // Golden-section search over the shift (radians of the fundamental's phase).
+  auto shifted = [&](double shift, Eigen::VectorXd* e) {
+    e->setZero();
     for (int a = 0; a < A; ++a) {
       const int c = active[static_cast<size_t>(a)];
-      const double e = e_sum[a];
-      (*channel_error)[static_cast<size_t>(c)] = e;
-      sq += weight[c] * e * e;
-      weights += weight[c];
+      for (int bin = 0; bin < bins; ++bin) {
+        const double d = (pattern.evaluate(c, kTwoPi * bin / bins + shift) - norm.mean[c]) / norm.scale[c] - ref(a, bin);
+        (*e)[a] += d * d;
+      }
     }
-    sq /= weights;
+    double total = 0.0;
+    for (int a = 0; a < A; ++a) total += weight[active[static_cast<size_t>(a)]] * (*e)[a] / var[a];
+    return total;
+  };
+  {
+    const double shift = golden_section_min([&](double sh) { return shifted(sh, &err2); },
+                                            kTwoPi * (best_shift - 1) / bins, kTwoPi * (best_shift + 1) / bins, 1e-9);
+    const double total = shifted(shift, &err2);
+    if (total < best) e_sum = (err2.array() / bins / var.array()).sqrt();
   }
-  return std::sqrt(sq);
+  double sq = 0.0, weights = 0.0;
+  for (int a = 0; a < A; ++a) {
+    const int c = active[static_cast<size_t>(a)];
+    const double e = e_sum[a];
+    (*channel_error)[static_cast<size_t>(c)] = e;
+    sq += weight[c] * e * e;
+    weights += weight[c];
+  }
+  return std::sqrt(sq / weights);
 }
 
 /// Splices the loop at a whole number of periods: among windows of about n periods (length
@@ -804,7 +800,6 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
     result->rounds.push_back(std::move(rec));
     if (stop) break;
 
-    const double phi_end_round = phi_end;
     if (switch_signal && back_to_original) {
       cur = &s;
       warped = false;
@@ -821,7 +816,7 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
     // On a new signal (a tempo-corrected copy), the cycle's phase at the new loop start is the
     // tracked one (the copy's phase grows at the mean rate from phase0).
     if (switch_signal) {
-      const double advance = next_phase0 + next_slope * loop_start - phi_end_round;
+      const double advance = next_phase0 + next_slope * loop_start - phi_end;
       for (int c = 0; c < C; ++c)
         for (Suggestion& g : next[static_cast<size_t>(c)])
           g.th = wrap_pi(g.th + (g.harmonic > 0 ? g.harmonic : g.w / wf) * advance);
@@ -836,7 +831,7 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
     suggest = std::move(next);
     ref_channel = next_ref_channel;
     ref_slot = next_ref_slot;
-    fundamental_stable = fundamental_prev > 0.0 && std::abs(wf / fundamental_prev - 1.0) < 0.005;
+    fundamental_stable = stable;
     fundamental_prev = wf;
     error_prev = result->rounds.back().error;
   }

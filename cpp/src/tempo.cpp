@@ -38,8 +38,8 @@ CycleTable pattern_cycle(const Pattern& pattern, const Normalization& norm, cons
 }
 
 /// The mean cycle of a signal whose phase at t (s from its first sample) is phase0 + w t:
-/// every sample folded into its phase bin and averaged, each bin of the result smoothed over
-/// its neighbours (empty bins interpolated).
+/// every sample folded into its phase bin, and each bin the mean of the samples in it and its
+/// two neighbours (0 where none of the three holds a sample).
 CycleTable folded_cycle(const SignalView& s, const Normalization& norm, const std::vector<int>& active,
                         double phase0, double w) {
   const int A = static_cast<int>(active.size());
