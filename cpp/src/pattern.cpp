@@ -88,10 +88,19 @@ Pattern make_pattern(const Learner& learner, const std::vector<std::string>& nam
   if (static_cast<int>(names.size()) != channels)
     throw std::invalid_argument("expected " + std::to_string(channels) + " channel names, got " +
                                 std::to_string(names.size()));
+  // An oscillator turning backwards (w < 0, which nothing in the dynamics forbids) outputs
+  // sin(theta) with theta falling at |w|: the component sin(|w| t + pi - theta).
+  auto speed = [&](int i) { return std::abs(learner.frequency()[i]); };
+  auto forward_phase = [&](int i) {
+    const double th = learner.oscillator_phase(i);
+    return learner.frequency()[i] < 0.0 ? kPi - th : th;
+  };
   const int ref = learner.reference_index();
-  const double w0 = learner.frequency()[ref];
-  if (!(w0 > 0.0)) throw std::invalid_argument("the reference oscillator has no positive frequency");
-  const double th0 = learner.oscillator_phase(ref);
+  const double w0 = speed(ref);
+  if (!(w0 > 0.0) || !std::isfinite(w0))
+    throw std::invalid_argument("the reference oscillator has no frequency (" +
+                                std::to_string(learner.frequency()[ref]) + " rad/s)");
+  const double th0 = forward_phase(ref);
   std::vector<Channel> out(static_cast<size_t>(channels));
   for (int c = 0; c < channels; ++c) {
     const double scale = learner.normalization_scale()[c];
@@ -100,13 +109,13 @@ Pattern make_pattern(const Learner& learner, const std::vector<std::string>& nam
     ch.offset = learner.normalization_mean()[c] + scale * learner.offset()[c];
     std::map<int, std::complex<double>> phasors;  // harmonic -> amplitude * exp(i phase)
     for (int i = learner.channel_begin(c); i < learner.channel_begin(c) + learner.channel_size(c); ++i) {
-      const double ratio = learner.frequency()[i] / w0;
+      const double ratio = speed(i) / w0;
       const long k = std::lround(ratio);
       if (ratio < 0.5 || k < 1) continue;
       const double x = learner.x()[i], y = learner.y()[i];
       const double r = std::sqrt(x * x + y * y);
       const double amplitude = learner.amplitude()[i] * r * scale;
-      const double phase = learner.oscillator_phase(i) - static_cast<double>(k) * th0;
+      const double phase = forward_phase(i) - static_cast<double>(k) * th0;
       phasors[static_cast<int>(k)] += amplitude * std::complex<double>(std::cos(phase), std::sin(phase));
     }
     for (const auto& [k, z] : phasors) {

@@ -151,4 +151,34 @@ TEST(Pattern, MakePatternEqualsTheLearnerOutputAtThisInstant) {
   EXPECT_EQ(big.channel(0).components.size(), 0u);
 }
 
+TEST(Pattern, MakePatternReadsAnOscillatorTurningBackwardsAtItsSpeed) {
+  // The reference at -w0 and a second oscillator at -2 w0 turn backwards: the same motion as
+  // forward oscillators at w0 and 2 w0 with mirrored phases. The pattern must equal the output
+  // now and, played forward at w0, a moment later.
+  pcpg::Learner l({2});
+  Eigen::VectorXd x(2), y(2), w(2), a(2), p(2), c(1);
+  x << 0.6, -0.8;
+  y << -0.8, 0.6;
+  w << -5.0, -10.0;
+  a << 0.4, 0.2;
+  p.setZero();
+  c << 0.05;
+  ASSERT_EQ(l.set_state(x, y, w, a, p, c), Result::Ok);
+  const Pattern pat = pcpg::make_pattern(l, {"a"});
+  EXPECT_DOUBLE_EQ(pat.fundamental(), 5.0);
+  ASSERT_EQ(pat.channel(0).components.size(), 2u);
+  EXPECT_EQ(pat.channel(0).components[1].harmonic, 2);
+  const double th0 = pcpg::kPi - l.oscillator_phase(0);
+  EXPECT_NEAR(pat.evaluate(0, th0), l.output()[0], 1e-12);
+  // A free-running (unforced, on its limit cycle) oscillator at -w turns to theta - w dt.
+  for (double dt : {0.01, 0.1, 0.4}) {
+    double expected = c[0];
+    for (int i = 0; i < 2; ++i) {
+      const double th = l.oscillator_phase(i) + w[i] * dt;  // w < 0: backwards
+      expected += a[i] * std::hypot(x[i], y[i]) * std::sin(th);
+    }
+    EXPECT_NEAR(pat.evaluate(0, th0 + 5.0 * dt), expected, 1e-12) << dt;
+  }
+}
+
 }  // namespace
