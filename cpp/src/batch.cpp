@@ -2,8 +2,11 @@
 
 #include "batch_loop.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <sstream>
+#include <vector>
 
 namespace pcpg {
 
@@ -28,12 +31,67 @@ void interpolate(const SignalView& s, double t, int* hint, double* out) noexcept
   a = a < 0.0 ? 0.0 : (a > 1.0 ? 1.0 : a);
   const double a2 = a * a, a3 = a2 * a;
   const double h00 = 2 * a3 - 3 * a2 + 1, h10 = a3 - 2 * a2 + a, h01 = -2 * a3 + 3 * a2, h11 = a3 - a2;
+  if (s.slopes) {
+    const double* m0 = s.slopes + static_cast<std::ptrdiff_t>(k) * s.channels;
+    const double* m1 = m0 + s.channels;
+    for (int c = 0; c < s.channels; ++c)
+      out[c] = h00 * s.value(k, c) + h10 * h * m0[c] + h01 * s.value(k + 1, c) + h11 * h * m1[c];
+    return;
+  }
   for (int c = 0; c < s.channels; ++c) {
     const double v0 = s.value(k, c), v1 = s.value(k + 1, c);
     const double m0 = k > 0 ? (v1 - s.value(k - 1, c)) / (t1 - s.times[k - 1]) : (v1 - v0) / h;
     const double m1 = k + 2 <= last ? (s.value(k + 2, c) - v0) / (s.times[k + 2] - t0) : (v1 - v0) / h;
     out[c] = h00 * v0 + h10 * h * m0 + h01 * v1 + h11 * h * m1;
   }
+}
+
+void spline_slopes(const SignalView& s, double* m) {
+  const int n = s.samples, C = s.channels;
+  if (n < 2 || C < 1) return;
+  auto at = [&](int k, int c) -> double& { return m[static_cast<std::ptrdiff_t>(k) * C + c]; };
+  auto h = [&](int k) { return s.times[k + 1] - s.times[k]; };
+  auto delta = [&](int k, int c) { return (s.value(k + 1, c) - s.value(k, c)) / h(k); };
+  if (n < 4) {  // too few knots for not-a-knot ends: the finite differences of interpolate()
+    for (int k = 0; k < n; ++k)
+      for (int c = 0; c < C; ++c) {
+        const int lo = std::max(0, k - 1), hi = std::min(n - 1, k + 1);
+        at(k, c) = (s.value(hi, c) - s.value(lo, c)) / (s.times[hi] - s.times[lo]);
+      }
+    return;
+  }
+  // Tridiagonal system in the slopes (lower a, diagonal b, upper u, right-hand side in m):
+  // continuity of the second derivative at every interior knot, and a continuous third
+  // derivative at the second and the second-last knot (not-a-knot). Thomas algorithm, with
+  // the forward sweep's coefficients shared by all channels.
+  std::vector<double> upper(static_cast<size_t>(n));
+  double d = h(0) + h(1);
+  double b = h(1), u = d;
+  for (int c = 0; c < C; ++c) at(0, c) = ((h(0) + 2.0 * d) * h(1) * delta(0, c) + h(0) * h(0) * delta(1, c)) / d;
+  upper[0] = u / b;
+  for (int c = 0; c < C; ++c) at(0, c) /= b;
+  for (int k = 1; k < n; ++k) {
+    double a;
+    if (k < n - 1) {
+      a = h(k);
+      b = 2.0 * (h(k - 1) + h(k));
+      u = h(k - 1);
+    } else {
+      d = h(n - 3) + h(n - 2);
+      a = d;
+      b = h(n - 3);
+      u = 0.0;
+    }
+    const double pivot = b - a * upper[static_cast<size_t>(k - 1)];
+    upper[static_cast<size_t>(k)] = u / pivot;
+    for (int c = 0; c < C; ++c) {
+      const double rhs = k < n - 1 ? 3.0 * (h(k) * delta(k - 1, c) + h(k - 1) * delta(k, c))
+                                   : (h(n - 2) * h(n - 2) * delta(n - 3, c) + (2.0 * d + h(n - 2)) * h(n - 3) * delta(n - 2, c)) / d;
+      at(k, c) = (rhs - a * at(k - 1, c)) / pivot;
+    }
+  }
+  for (int k = n - 2; k >= 0; --k)
+    for (int c = 0; c < C; ++c) at(k, c) -= upper[static_cast<size_t>(k)] * at(k + 1, c);
 }
 
 Result validate(const SignalView& s, std::string* message) {

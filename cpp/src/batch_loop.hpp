@@ -7,6 +7,7 @@
 #include <cmath>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "pcpg/batch.hpp"
 
@@ -69,9 +70,17 @@ Result drive_loop(const SignalView& signal, int channels, bool rk4, const BatchO
     }
   };
 
-  // Simulated time u maps to begin + fmod(u, length) in the demonstration.
+  // The teaching signal is the demonstration's cubic spline (slopes computed here, once, unless
+  // the caller brings them). Simulated time u maps to begin + fmod(u, length) in it.
+  std::vector<double> own_slopes;
+  SignalView taught = signal;
+  if (!taught.slopes) {
+    own_slopes.resize(static_cast<size_t>(signal.samples) * static_cast<size_t>(signal.channels));
+    spline_slopes(signal, own_slopes.data());
+    taught.slopes = own_slopes.data();
+  }
   int hint = 0;
-  auto sample = [&](double u, double* out) { interpolate(signal, begin + std::fmod(u, length), &hint, out); };
+  auto sample = [&](double u, double* out) { interpolate(taught, begin + std::fmod(u, length), &hint, out); };
   Eigen::VectorXd tb(channels), tm(channels), te(channels);
   write();
   for (long k = 0; k < steps; ++k) {

@@ -173,3 +173,76 @@ TEST(Batch, ProgressCanCancel) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(Batch, SplineSlopesReproduceACubicOnAnIrregularGrid) {
+  // Not-a-knot ends: the spline through samples of a cubic is that cubic, so its slopes are
+  // the derivative at every sample, ends included, and interpolation is exact between them.
+  auto f = [](double t) { return 0.5 - 1.2 * t + 0.7 * t * t - 0.3 * t * t * t; };
+  auto df = [](double t) { return -1.2 + 1.4 * t - 0.9 * t * t; };
+  Recording r;
+  r.channels = 2;
+  double t = -1.0;
+  for (int k = 0; k < 12; ++k) {
+    r.times.push_back(t);
+    r.values.push_back(f(t));
+    r.values.push_back(2.0 * f(t) + 1.0);
+    t += 0.1 + 0.07 * (k % 3);  // three spacings
+  }
+  std::vector<double> slopes(r.values.size());
+  SignalView s = r.view();
+  pcpg::spline_slopes(s, slopes.data());
+  for (size_t k = 0; k < r.times.size(); ++k) {
+    EXPECT_NEAR(slopes[2 * k], df(r.times[k]), 1e-11) << k;
+    EXPECT_NEAR(slopes[2 * k + 1], 2.0 * df(r.times[k]), 1e-11) << k;
+  }
+  s.slopes = slopes.data();
+  int hint = 0;
+  double out[2];
+  for (double u = r.times.front(); u < r.times.back(); u += 0.013) {
+    pcpg::interpolate(s, u, &hint, out);
+    EXPECT_NEAR(out[0], f(u), 1e-11) << u;
+    EXPECT_NEAR(out[1], 2.0 * f(u) + 1.0, 1e-11) << u;
+  }
+}
+
+TEST(Batch, SplineInterpolationKeepsAHarmonicsAmplitude) {
+  // At 8 samples a period, finite-difference slopes lose 0.45 % of a sinusoid's amplitude (the
+  // teaching signal's high harmonics); the spline loses 0.06 %.
+  const double w = 2.0 * pcpg::kPi;
+  Recording r = recording(40.0, 8.0, w);
+  std::vector<double> slopes(r.values.size());
+  SignalView spline = r.view();
+  pcpg::spline_slopes(spline, slopes.data());
+  spline.slopes = slopes.data();
+  const SignalView differences = r.view();
+  auto amplitude = [&](const SignalView& s) {
+    // Projection of channel 0 (0.4 + 0.3 sin w t) on sin w t over 30 whole periods, inside.
+    int hint = 0;
+    double out[2], sum = 0.0;
+    const int n = 30 * 1000;
+    for (int j = 0; j < n; ++j) {
+      const double u = 5.0 + 30.0 * j / n;
+      pcpg::interpolate(s, u, &hint, out);
+      sum += (out[0] - 0.4) * std::sin(w * u);
+    }
+    return 2.0 * sum / n / 0.3;
+  };
+  EXPECT_NEAR(amplitude(differences), 1.0 - 0.0045, 2e-4);
+  EXPECT_NEAR(amplitude(spline), 1.0 - 0.0006, 2e-4);
+}
+
+TEST(Batch, SplineSlopesOfFewSamplesAreFiniteDifferences) {
+  Recording r;
+  r.channels = 1;
+  r.times = {0.0, 1.0, 3.0};
+  r.values = {1.0, 2.0, 0.0};
+  std::vector<double> slopes(3);
+  pcpg::spline_slopes(r.view(), slopes.data());
+  EXPECT_DOUBLE_EQ(slopes[0], 1.0);
+  EXPECT_DOUBLE_EQ(slopes[1], -1.0 / 3.0);
+  EXPECT_DOUBLE_EQ(slopes[2], -1.0);
+}
+
+}  // namespace

@@ -12,21 +12,31 @@ namespace pcpg {
 
 /// A sampled demonstration, not owned. times: (samples,), strictly increasing, seconds.
 /// values: (samples, channels), row-major (the layout of a C-ordered NumPy array).
+/// slopes: optional, same layout, d value / d t at every sample (see spline_slopes); without
+/// them interpolate() takes finite-difference slopes.
 struct SignalView {
   const double* times = nullptr;
   const double* values = nullptr;
   int samples = 0;
   int channels = 0;
+  const double* slopes = nullptr;
 
   double value(int sample, int channel) const noexcept { return values[sample * channels + channel]; }
   double duration() const noexcept { return samples > 1 ? times[samples - 1] - times[0] : 0.0; }
 };
 
-/// Value of every channel at time t (seconds, absolute) by cubic Hermite interpolation with
-/// finite-difference slopes (Catmull-Rom on irregular grids), clamped to the first and last
-/// sample. `hint` is the sample index to start the search from (updated; 0 is always valid).
-/// Allocation-free.
+/// Value of every channel at time t (seconds, absolute) by cubic Hermite interpolation, clamped
+/// to the first and last sample: with the signal's slopes when it has them, else with
+/// finite-difference slopes (Catmull-Rom on irregular grids). `hint` is the sample index to
+/// start the search from (updated; 0 is always valid). Allocation-free.
 void interpolate(const SignalView& signal, double t, int* hint, double* out) noexcept;
+
+/// Slopes (samples x channels, row-major) of the interpolating cubic spline with not-a-knot
+/// ends (C2; finite differences below 4 samples). Hermite interpolation with them is that
+/// spline, which keeps a harmonic's amplitude far better than finite-difference slopes at few
+/// samples a period (at 8 samples a period: 0.06 % lost instead of 0.45 %). integrate()
+/// computes them once per call for a signal that has none.
+void spline_slopes(const SignalView& signal, double* slopes);
 
 /// Checks sizes, finiteness and strictly increasing times; fills message with what is wrong.
 Result validate(const SignalView& signal, std::string* message);
@@ -62,9 +72,11 @@ struct History {
 using ProgressFunction = std::function<bool(double, double)>;
 
 /// Integrates the learner over the demonstration replayed as a loop for options.duration
-/// simulated seconds, with the teaching value interpolated (cubic Hermite) at the integration rate
-/// (and at the half steps for RK4). The learner continues from its current state.
-/// Memory is bounded by the history (records x oscillators), never by the number of steps.
+/// simulated seconds, with the teaching value interpolated at the integration rate (and at the
+/// half steps for RK4) by the demonstration's cubic spline (its slopes from the signal, or
+/// computed once per call). The learner continues from its current state. Memory is bounded by
+/// the history (records x oscillators) and the slopes (samples x channels), never by the number
+/// of steps.
 Result integrate(Learner& learner, const SignalView& signal, const BatchOptions& options,
                  History* history = nullptr, const ProgressFunction& progress = {},
                  std::string* message = nullptr);
