@@ -57,6 +57,25 @@ def test_many_harmonics_with_noise(seed):
     assert waveform_error(result.pattern, 0, sig, w) <= 0.05
 
 
+def test_noisy_signals_are_learned_about_as_well_as_a_fit_given_the_true_period():
+    # The pattern is read over one whole pass of the loop, so every sample weighs the same, as
+    # in a least-squares fit of the whole recording; read over the last few periods instead,
+    # the median was 2.3 times the fit's error on these signals (1.2 now).
+    ratios = []
+    for seed in range(6):
+        rng = np.random.default_rng(100 + seed)
+        f_hz = rng.uniform(0.3, 3.0)
+        w = 2 * np.pi * f_hz
+        ks = tuple(range(1, int(rng.integers(2, 5)) + 1))
+        sig = harmonic_signal(w, ks, rng.uniform(0.3, 1.0, len(ks)), rng.uniform(0, 2 * np.pi, len(ks)))
+        t, clean = _sampled(sig, max(20.0, 15 / f_hz), max(30.0, 8 * max(ks) * f_hz))
+        noisy = clean + 0.05 * np.std(clean) * rng.normal(size=t.size)
+        rsl = pcpg.learn(t, noisy)
+        fit = pcpg.learn(t, noisy, method="fourier", period=2 * np.pi / w, harmonics=rsl.pattern.max_harmonic)
+        ratios.append(waveform_error(rsl.pattern, 0, sig, w) / waveform_error(fit.pattern, 0, sig, w))
+    assert np.median(ratios) <= 1.5 and max(ratios) <= 2.5, np.round(ratios, 2)
+
+
 def test_phase_relations_between_channels_survive_playback():
     w = 2 * np.pi * 1.3
     t = np.arange(0.0, 20.0, 1 / 30)
@@ -88,10 +107,9 @@ def test_drifting_frequency_gives_the_mean_frequency():
     assert result.rounds[-1]["error"] < 0.5
 
 
-@pytest.mark.parametrize("seed", [0, 1, 2])
-def test_a_drifting_tempo_is_learned_at_its_mean_with_the_shape_of_one_cycle(seed):
-    # +-10 % over the recording, three or four harmonics: the phase strays up to f D / 10 rad
-    # (several radians) from a steady beat, so no fixed-frequency fit of the raw recording works
+def _drifting(seed):
+    """+-10 % over a 20 s recording, three or four harmonics: the phase strays up to f D / 10 rad
+    (several radians) from a steady beat, so no fixed-frequency fit of the raw recording works."""
     rng = np.random.default_rng(seed)
     f0 = rng.uniform(0.6, 2.5)
     ks = tuple(range(1, int(rng.integers(3, 5)) + 1))
@@ -102,13 +120,28 @@ def test_a_drifting_tempo_is_learned_at_its_mean_with_the_shape_of_one_cycle(see
     phase = np.concatenate([[0.0], np.cumsum(0.5 * (inst[1:] + inst[:-1]) * np.diff(t))])
     x = sum(a * np.sin(k * phase + p) for k, a, p in zip(ks, amps, phases))
     mean_w = phase[-1] / t[-1]
-    result = pcpg.learn(t, x)
-    assert abs(result.pattern.fundamental / mean_w - 1) < 0.005, result.rounds
-    shape = harmonic_signal(mean_w, ks, amps, phases)  # one cycle of the drifting signal
-    assert waveform_error(result.pattern, 0, shape, mean_w) < 0.15
-    warped = [r for r in result.rounds if r["tempo_warped"]]
-    assert warped and all(r["tempo_deviation"] > 1.0 for r in warped)
-    assert any("resampled to its mean tempo" in r["decision"] for r in result.rounds)
+    return t, x, mean_w, harmonic_signal(mean_w, ks, amps, phases)  # the shape of one cycle
+
+
+def test_a_drifting_tempo_is_learned_at_its_mean_with_the_shape_of_one_cycle():
+    # Not every drifting signal is learned: over seeds 0-139, 122 (87 %) end within 0.5 % of the
+    # mean tempo with a waveform error under 0.15; the others lose the fundamental in the first
+    # rounds (before the tempo is corrected) or learn a copy resampled with a poor cycle. Twenty
+    # seeds, of which 19 pass today; fewer than 17 is a regression.
+    learned = []
+    for seed in range(20):
+        t, x, mean_w, shape = _drifting(seed)
+        try:
+            result = pcpg.learn(t, x)
+        except pcpg.PcpgError:
+            continue
+        if abs(result.pattern.fundamental / mean_w - 1) < 0.005 and waveform_error(result.pattern, 0, shape,
+                                                                                    mean_w) < 0.15:
+            learned.append(seed)
+            warped = [r for r in result.rounds if r["tempo_warped"]]
+            assert warped and all(r["tempo_deviation"] > 1.0 for r in warped), seed
+            assert any("resampled to its mean tempo" in r["decision"] for r in result.rounds), seed
+    assert len(learned) >= 17, f"learned {len(learned)} of 20: {learned}"
 
 
 @pytest.mark.parametrize("kind", ["constant", "noise", "ramp"])

@@ -25,6 +25,7 @@ struct Peak {
   double A = 0.0;      // amplitude (normalised units), >= 0
   double th = 0.0;     // phase at the end of the round (rad)
   int harmonic = 0;    // multiple of the fundamental, 0 if none
+  std::vector<int> oscillators;  // the learner's oscillators merged into this peak
 };
 
 struct Suggestion {
@@ -273,12 +274,13 @@ std::vector<Peak> merge_and_prune(std::vector<Peak> peaks, double tolerance, dou
     while (j < peaks.size() && peaks[j].w - peaks[j - 1].w <= tolerance * peaks[j - 1].w) ++j;
     Complex z = 0.0;
     double wsum = 0.0, asum = 0.0;
+    Peak p;
     for (size_t m = i; m < j; ++m) {
+      p.oscillators.insert(p.oscillators.end(), peaks[m].oscillators.begin(), peaks[m].oscillators.end());
       z += std::polar(peaks[m].A, peaks[m].th);
       wsum += peaks[m].A * peaks[m].w;
       asum += peaks[m].A;
     }
-    Peak p;
     p.w = asum > 0.0 ? wsum / asum : peaks[i].w;
     p.A = std::abs(z);
     p.th = std::arg(z);
@@ -363,9 +365,14 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
   double loop_start = 0.0, loop_length = D;
   // The signal the rounds learn: the demonstration, or its copy at a constant tempo once a
   // round has found its tempo drifting (see "Tempo" below).
+  // Both carry their spline slopes, computed once rather than at every integrate() call.
+  std::vector<double> slopes(static_cast<size_t>(s.samples) * static_cast<size_t>(C));
+  spline_slopes(s, slopes.data());
+  SignalView taught = s;
+  taught.slopes = slopes.data();
   SignalView warped_view;
-  const SignalView* cur = &s;
-  std::vector<double> warp_times, warp_values;
+  const SignalView* cur = &taught;
+  std::vector<double> warp_times, warp_values, warp_slopes;
   bool warped = false;
   double fundamental_prev = 0.0, error_prev = 1e300;
   Eigen::VectorXd offset_prev = Eigen::VectorXd::Zero(C);
@@ -437,13 +444,19 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
       round_time = std::clamp(o.round_periods * kTwoPi / fundamental_prev, o.min_round_time, o.max_round_time);
     }
     rec.duration = round_time;
-    // The round: a main part, then a tail of a few periods over which the oscillators' state is
-    // sampled, so that frequency, amplitude and phase are averages rather than instants (the
-    // error enters x directly, and a noisy signal makes the instantaneous state jitter).
-    // Round 0 knows no period yet and its oscillators may still be moving: a short tail.
+    // The round: a main part, then a tail over which the oscillators' state is sampled, so that
+    // frequency, amplitude and phase are averages rather than instants (the error enters x
+    // directly, and a noisy signal makes the instantaneous state jitter). The last few periods
+    // (the short tail) give each oscillator's local frequency and phase; the pattern is read
+    // over the whole tail, which, once a loop exists, is one pass of it: every sample of the
+    // demonstration then weighs the same in the amplitudes and phases, as in a fit over all of
+    // it, instead of the last few seconds the learning rate remembers.
+    // Round 0 knows no period yet and its oscillators may still be moving: a short tail only.
     const double period_guess = round == 0 ? 0.5 : kTwoPi / fundamental_prev;
-    const double tail = std::min(0.25 * round_time, std::max(3.0 * period_guess, 1.0));
-    const int chunks = std::clamp(static_cast<int>(std::ceil(tail / std::min(period_guess / 16.0, tail / 32.0))), 32, 4096);
+    const double short_tail = std::min(0.25 * round_time, std::max(3.0 * period_guess, 1.0));
+    const double tail = round == 0 ? short_tail : std::max(short_tail, std::min(loop_length, 0.5 * round_time));
+    const double spacing = std::min(period_guess / 16.0, short_tail / 32.0);
+    const int chunks = std::clamp(static_cast<int>(std::ceil(tail / spacing)), 32, 16384);
     // Whole steps only, so that the learner's clock and the replay stay together.
     const double chunk = std::max(1.0, std::round(tail / chunks / o.dt)) * o.dt;
     const double main_part = std::max(0.0, std::round((round_time - chunk * chunks) / o.dt)) * o.dt;
@@ -464,9 +477,12 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
     r = integrate(learner, *cur, bo, &rec.history, pf, &problem);
     if (!ok(r)) return fail(r, "round " + std::to_string(round) + ": " + problem);
     std::vector<Complex> mean_phasor(static_cast<size_t>(M), 0.0);
-    std::vector<double> mean_w(static_cast<size_t>(M), 0.0);
+    std::vector<double> mean_w(static_cast<size_t>(M), 0.0), tail_mean_w(static_cast<size_t>(M), 0.0);
     std::vector<std::vector<Complex>> samples(static_cast<size_t>(M));
     std::vector<double> sample_time;
+    Eigen::VectorXd mean_offset = Eigen::VectorXd::Zero(C);
+    const int short_count = std::clamp(static_cast<int>(std::lround(short_tail / chunk)), 2, chunks);
+    const int j0 = chunks - short_count;  // first sample of the short tail
     BatchOptions to = bo;
     to.duration = chunk;
     to.record_interval = 0.0;
@@ -475,40 +491,50 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
       r = integrate(learner, *cur, to, nullptr, {}, &problem);
       if (!ok(r)) return fail(r, "round " + std::to_string(round) + ": " + problem);
       sample_time.push_back(learner.time());
+      mean_offset += learner.offset() / chunks;
       for (int i = 0; i < M; ++i) {
         const double A = learner.amplitude()[i] * std::hypot(learner.x()[i], learner.y()[i]);
         samples[static_cast<size_t>(i)].push_back(std::polar(1.0, learner.oscillator_phase(i)) * A);
-        mean_w[static_cast<size_t>(i)] += learner.frequency()[i] / chunks;
+        if (j >= j0) mean_w[static_cast<size_t>(i)] += learner.frequency()[i] / short_count;
+        tail_mean_w[static_cast<size_t>(i)] += learner.frequency()[i] / chunks;
       }
     }
     // The frequency that matters is the speed of the oscillator's phase, which locks to the
     // signal; the state w_i differs from it by the integrator's error ((w dt)^2 for Euler).
-    // Unwrap each phase against the advance w_i predicts and fit its slope.
+    // Unwrap each phase against the advance w_i predicts and fit its slope over the short tail.
     const double t_end = learner.time();
     std::vector<double> loop_speed(static_cast<size_t>(M), 0.0);
+    std::vector<std::vector<double>> unwrapped_phase(static_cast<size_t>(M));
     for (int i = 0; i < M; ++i) {
       const auto& z = samples[static_cast<size_t>(i)];
-      double unwrapped = std::arg(z[0]), st = 0.0, sp = 0.0, stt = 0.0, stp = 0.0;
+      auto& unwrapped = unwrapped_phase[static_cast<size_t>(i)];
+      unwrapped.assign(static_cast<size_t>(chunks), std::arg(z[0]));
+      double st = 0.0, sp = 0.0, stt = 0.0, stp = 0.0;
       for (int j = 0; j < chunks; ++j) {
+        const size_t sj = static_cast<size_t>(j);
         if (j > 0) {
-          const double dt_j = sample_time[static_cast<size_t>(j)] - sample_time[static_cast<size_t>(j - 1)];
+          const double dt_j = sample_time[sj] - sample_time[sj - 1];
           const double predicted = mean_w[static_cast<size_t>(i)] * dt_j;
-          unwrapped += predicted + wrap_pi(std::arg(z[static_cast<size_t>(j)]) - std::arg(z[static_cast<size_t>(j - 1)]) - predicted);
+          unwrapped[sj] = unwrapped[sj - 1] + predicted + wrap_pi(std::arg(z[sj]) - std::arg(z[sj - 1]) - predicted);
         }
-        const double tj = sample_time[static_cast<size_t>(j)] - t_end;
-        st += tj; sp += unwrapped; stt += tj * tj; stp += tj * unwrapped;
+        if (j < j0) continue;
+        const double tj = sample_time[sj] - t_end;
+        st += tj; sp += unwrapped[sj]; stt += tj * tj; stp += tj * unwrapped[sj];
       }
-      const double n = static_cast<double>(chunks);
+      const double n = static_cast<double>(short_count);
       const double den = n * stt - st * st;
       if (den > 0.0 && std::isfinite(den)) {
         const double speed = (n * stp - st * sp) / den;
         if (speed > 0.0 && std::abs(speed / mean_w[static_cast<size_t>(i)] - 1.0) < 0.2) {
           // A drifting tempo makes the oscillator follow the local frequency; the pattern
           // wants the mean over the demonstration: average the state over the last whole loop
-          // (from the history) and correct it by the integrator's ratio measured in the tail.
+          // (the tail, or else the history) and correct it by the integrator's ratio measured
+          // in the short tail.
           double loop_mean = mean_w[static_cast<size_t>(i)];
           const Eigen::Index records = rec.history.time.size();
-          if (records >= 2) {
+          if (chunk * chunks >= 0.9 * loop_length) {
+            loop_mean = tail_mean_w[static_cast<size_t>(i)];
+          } else if (records >= 2) {
             const double record_dt = (rec.history.time[records - 1] - rec.history.time[0]) / (records - 1);
             const Eigen::Index span = std::min<Eigen::Index>(records, static_cast<Eigen::Index>(std::ceil(loop_length / record_dt)));
             if (span * record_dt >= 0.9 * loop_length) loop_mean = rec.history.frequency.col(i).tail(span).mean();
@@ -520,14 +546,14 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
           loop_speed[static_cast<size_t>(i)] = mean_w[static_cast<size_t>(i)];
         }
       }
-      for (int j = 0; j < chunks; ++j)
+      for (int j = j0; j < chunks; ++j)
         mean_phasor[static_cast<size_t>(i)] += z[static_cast<size_t>(j)] *
             std::polar(1.0, mean_w[static_cast<size_t>(i)] * (t_end - sample_time[static_cast<size_t>(j)])) / n;
     }
     if (progress && !progress(round, round_time, round_time, simulated + round_time))
       return fail(Result::Cancelled, "cancelled by the progress callback");
     simulated += round_time;
-    offset_prev = learner.offset();
+    offset_prev = mean_offset;
     for (Eigen::Index k = 0; k < rec.history.time.size(); ++k) rec.history.time[k] += rec.start_time;
 
     // ---- Assess ------------------------------------------------------------------------
@@ -537,7 +563,7 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
       for (int i = learner.channel_begin(c); i < learner.channel_begin(c) + learner.channel_size(c); ++i) {
         const Complex z = mean_phasor[static_cast<size_t>(i)];
         const double w_i = loop_speed[static_cast<size_t>(i)];
-        if (w_i > 0.0) raw.push_back({w_i, std::abs(z), std::arg(z), 0});
+        if (w_i > 0.0) raw.push_back({w_i, std::abs(z), std::arg(z), 0, {i}});
       }
       peaks[static_cast<size_t>(c)] = merge_and_prune(raw, o.merge_tolerance, o.prune_amplitude);
     }
@@ -599,7 +625,8 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
     // Periodicity of the demonstration itself at one period: a ramp or noise is not a rhythm.
     const double rec_periodicity = periodicity(*cur, norm, active, weight, wf);
 
-    // Phase convention: the strongest k = 1 component has phase 0 at the end of the round.
+    // Phase convention: at the end of the round the fundamental has the phase of the strongest
+    // k = 1 component, which then has a phase of about 0 in the pattern.
     double phi_end = 0.0, strongest = -1.0;
     int strongest_channel = ref_channel;
     for (int c = 0; c < C; ++c)
@@ -614,18 +641,51 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
       const long k_ref = std::max(1L, std::lround(w_ref / wf));
       phi_end = learner.oscillator_phase(learner.reference_index()) / static_cast<double>(k_ref);
     }
+    // The phase of the fundamental at every sample of the tail, from the oscillator that knows it
+    // best: the strongest (the phase of the k-th harmonic over k wanders as the noise over its
+    // amplitude times k). Each component's phase is read against it, as phi_i = k theta - theta_i
+    // of the coupled network, so that the relations between components and channels are
+    // averaged over the whole tail even where the tempo wanders.
+    int clock = -1, clock_k = 1;
+    double clock_weight = -1.0;
+    for (int c = 0; c < C; ++c)
+      for (const Peak& pk : peaks[static_cast<size_t>(c)]) {
+        if (pk.harmonic < 1) continue;
+        for (int i : pk.oscillators) {
+          const double A = std::abs(mean_phasor[static_cast<size_t>(i)]) * pk.harmonic;
+          if (weight[c] * A * A > clock_weight) {
+            clock_weight = weight[c] * A * A;
+            clock = i;
+            clock_k = pk.harmonic;
+          }
+        }
+      }
+    std::vector<double> fundamental_phase(static_cast<size_t>(chunks), phi_end);
+    if (clock >= 0) {
+      const auto& u = unwrapped_phase[static_cast<size_t>(clock)];
+      for (int j = 0; j < chunks; ++j)
+        fundamental_phase[static_cast<size_t>(j)] += (u[static_cast<size_t>(j)] - u.back()) / clock_k;
+    }
+    auto read_component = [&](const Peak& pk) {
+      Complex z = 0.0;
+      for (int i : pk.oscillators)
+        for (int j = 0; j < chunks; ++j)
+          z += samples[static_cast<size_t>(i)][static_cast<size_t>(j)] *
+               std::polar(1.0, -pk.harmonic * fundamental_phase[static_cast<size_t>(j)]);
+      return z / static_cast<double>(chunks);
+    };
 
     // Frozen pattern of this round, in normalised units, and its error over the loop window.
     std::vector<Channel> channels(static_cast<size_t>(C));
     for (int c = 0; c < C; ++c) {
       Channel& ch = channels[static_cast<size_t>(c)];
       ch.name = names[static_cast<size_t>(c)];
-      ch.offset = norm.mean[c] + norm.scale[c] * learner.offset()[c];
+      ch.offset = norm.mean[c] + norm.scale[c] * mean_offset[c];
       std::vector<std::pair<int, Complex>> sum;
       for (const Peak& pk : peaks[static_cast<size_t>(c)]) {
         if (pk.harmonic < 1 || pk.harmonic * wf > ceiling * 1.05) continue;
         auto it = std::find_if(sum.begin(), sum.end(), [&](const auto& e) { return e.first == pk.harmonic; });
-        const Complex z = std::polar(pk.A * norm.scale[c], pk.th - pk.harmonic * phi_end);
+        const Complex z = read_component(pk) * norm.scale[c];
         if (it == sum.end()) sum.emplace_back(pk.harmonic, z);
         else it->second += z;
       }
@@ -679,6 +739,7 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
     const bool stable = fundamental_prev > 0.0 && std::abs(wf / fundamental_prev - 1.0) < 0.005;
     std::vector<std::vector<Suggestion>> next(static_cast<size_t>(C));
     int additions = 0;
+    int retuned = 0;  // survivors that start the next round far (> 0.5 %) from their k w_f
     for (int c : active) {
       auto& out = next[static_cast<size_t>(c)];
       const int kmax = static_cast<int>(ceiling / wf * 1.05) + 1;
@@ -699,6 +760,7 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
           }
         if (asum <= 0.0 || k * wf > ceiling * 1.05) continue;
         have[static_cast<size_t>(k)] = true;
+        if (stable && std::abs(wsum / asum / (k * wf) - 1.0) > 0.005) ++retuned;
         out.push_back({stable ? k * wf : wsum / asum, std::abs(z), std::arg(z), k});
       }
       // Residual at each missing harmonic, strongest first.
@@ -770,16 +832,22 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
     std::vector<double> next_times, next_values;
     double next_phase0 = 0.0, next_slope = 0.0;
     bool back_to_original = false;
-    const bool switch_signal = propose_constant_tempo(s, norm, active, weight, *pattern, wf, rec_periodicity, warped,
+    const bool switch_signal = propose_constant_tempo(taught, norm, active, weight, *pattern, wf, rec_periodicity, warped,
                                                       &rec.tempo_deviation, &next_times, &next_values, &next_phase0,
                                                       &next_slope, &back_to_original);
     const bool improving = rec.error < 0.95 * error_prev;
+    // Oscillators that converged to one frequency share its component, each with a part that
+    // wanders; the merged pool learns it cleanly in one more round before the loop may stop.
+    int merged = 0;
+    for (const auto& list : peaks)
+      for (const Peak& pk : list)
+        if (pk.harmonic >= 1) merged += static_cast<int>(pk.oscillators.size()) - 1;
     std::ostringstream why;
     if (round + 1 >= o.max_rounds) {
       why << "stop: round budget spent (" << o.max_rounds << " rounds)";
-    } else if (rec.error <= o.tolerance && stable && !switch_signal) {
+    } else if (rec.error <= o.tolerance && stable && !switch_signal && merged == 0) {
       why << "stop: error " << fmt(rec.error, 3) << " <= tolerance with a stable fundamental";
-    } else if (stable && additions == 0 && !improving && !switch_signal) {
+    } else if (stable && additions == 0 && retuned == 0 && !improving && !switch_signal) {
       why << "stop: no further improvement";
     } else {
       why << "next round:";
@@ -787,6 +855,8 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
       else if (!stable) why << " fundamental moved to " << fmt(wf / kTwoPi) << " Hz;";
       if (rec.error > o.tolerance) why << " error " << fmt(rec.error, 3) << " above tolerance;";
       if (additions > 0) why << " " << additions << " oscillator(s) suggested where the residual holds energy;";
+      if (merged > 0) why << " " << merged << " oscillator(s) merged into another at the same frequency;";
+      if (retuned > 0) why << " " << retuned << " oscillator(s) restarted at their harmonic of the fundamental;";
       if (switch_signal && back_to_original)
         why << " the beat is steady (phase within " << fmt(rec.tempo_deviation, 2)
             << " rad of it): back to the demonstration itself;";
@@ -801,12 +871,15 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
     if (stop) break;
 
     if (switch_signal && back_to_original) {
-      cur = &s;
+      cur = &taught;
       warped = false;
     } else if (switch_signal) {
       warp_times.swap(next_times);
       warp_values.swap(next_values);
       warped_view = SignalView{warp_times.data(), warp_values.data(), static_cast<int>(warp_times.size()), C};
+      warp_slopes.resize(warp_values.size());
+      spline_slopes(warped_view, warp_slopes.data());
+      warped_view.slopes = warp_slopes.data();
       cur = &warped_view;
       warped = true;
     }
