@@ -127,18 +127,19 @@ double find_fundamental(std::vector<std::vector<Peak>>& peaks, const Eigen::Vect
 }
 
 /// Waveform error (DESIGN.md) of a round: one cycle of the pattern against one period of the
-/// demonstration (the mean of its last five periods before the end of the round, at loop time
-/// u_end of the loop grid `full`, nf columns over loop_length) on the same phase grid, best
+/// demonstration (the mean of its last `max_cycles` periods, at most as many as the loop holds,
+/// before the end of the round, at loop time u_end of the loop grid `full`, nf columns over
+/// loop_length) on the same phase grid, best
 /// circular shift (one shift for all channels, so their relative phases count), RMS over the
 /// standard deviation, channels weighted by their share of the motion. A frequency error or a
 /// drifting tempo does not enter it; the fundamental is judged separately.
 double round_waveform_error(const Pattern& pattern, const Normalization& norm, const std::vector<int>& active,
                             const Eigen::VectorXd& weight, const Eigen::MatrixXd& full, double loop_length,
-                            double u_end, double period, std::vector<double>* channel_error) {
+                            double u_end, double period, int max_cycles, std::vector<double>* channel_error) {
   const int nf = static_cast<int>(full.cols());
   const int bins = 128;
   const int A = static_cast<int>(active.size());
-  const int cycles = std::max(1, std::min(5, static_cast<int>(std::floor(loop_length / period))));
+  const int cycles = std::max(1, std::min(max_cycles, static_cast<int>(std::floor(loop_length / period))));
   Eigen::MatrixXd cycle(A, bins), ref(A, bins);
   for (int a = 0; a < A; ++a)
     for (int bin = 0; bin < bins; ++bin)
@@ -381,6 +382,7 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
   std::shared_ptr<const Pattern> best_pattern;
   std::vector<std::shared_ptr<const Pattern>> round_pattern;  // per round; null without a fundamental
   std::vector<double> round_periodicity;
+  std::vector<double> round_fold_error;  // per round, see round_waveform_error
   std::string decision;
 
   for (int round = 0; round < o.max_rounds; ++round) {
@@ -602,6 +604,7 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
       if (round == 0 || !best_pattern) {
         round_pattern.push_back(nullptr);
         round_periodicity.push_back(0.0);
+        round_fold_error.push_back(1e300);
         rec.decision = "stop: no periodic component found";
         result->rounds.push_back(std::move(rec));
         return fail(Result::NoRhythm, "no periodic component found: the oscillators found no frequency in the "
@@ -610,6 +613,7 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
       rec.decision = "stop: the fundamental was lost";
       round_pattern.push_back(nullptr);
       round_periodicity.push_back(0.0);
+      round_fold_error.push_back(1e300);
       result->rounds.push_back(std::move(rec));
       break;
     }
@@ -729,7 +733,14 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
       for (int j = 0; j < n; ++j)
         residual(c, j) = demo(c, j) - (pattern->evaluate(c, phase[j]) - norm.mean[c]) / norm.scale[c];
     rec.channel_error.assign(static_cast<size_t>(C), 0.0);
-    rec.error = round_waveform_error(*pattern, norm, active, weight, full, loop_length, u_end, period, &rec.channel_error);
+    rec.error = round_waveform_error(*pattern, norm, active, weight, full, loop_length, u_end, period, 5,
+                                     &rec.channel_error);
+    // The same against the mean of every period of the loop: far less noise in the reference,
+    // but a wrong period averages the components it does not fit out of it, so it serves only
+    // to choose between rounds that agree on the fundamental (see "The kept round").
+    std::vector<double> unused(static_cast<size_t>(C), 0.0);
+    round_fold_error.push_back(round_waveform_error(*pattern, norm, active, weight, full, loop_length, u_end,
+                                                    period, 1 << 20, &unused));
 
     best_pattern = pattern;  // any pattern, for the checks below; the kept one is chosen at the end
     round_pattern.push_back(pattern);
@@ -912,19 +923,22 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
   // The kept round: the lowest waveform error among the rounds whose fundamental the next
   // round confirmed (within 0.5 %), and the last round with a fundamental. The waveform error
   // does not see a frequency error, so a round whose fundamental was still moving is not
-  // taken for its shape alone; on a tie (2 %) the later round wins.
+  // taken for its shape alone; on a tie (2 %) the later round wins. The error here is the one
+  // against every period of the loop: against the last five, round 0 (read over the last three
+  // periods) looked better than it was, by the noise it had learned there.
   {
     const int n = static_cast<int>(round_pattern.size());
     int last = -1;
     for (int r = 0; r < n; ++r)
       if (round_pattern[static_cast<size_t>(r)]) last = r;
     int chosen = last;
-    double best = last >= 0 ? result->rounds[static_cast<size_t>(last)].error : 1e300;
+    auto err = [&](int r) { return round_fold_error[static_cast<size_t>(r)]; };
+    double best = last >= 0 ? err(last) : 1e300;
     for (int r = last - 1; r >= 0; --r) {
       if (!round_pattern[static_cast<size_t>(r)] || !round_pattern[static_cast<size_t>(r + 1)]) continue;
       const double f = round_pattern[static_cast<size_t>(r)]->fundamental();
       const double next_f = round_pattern[static_cast<size_t>(r + 1)]->fundamental();
-      const double e = result->rounds[static_cast<size_t>(r)].error;
+      const double e = err(r);
       if (std::abs(f / next_f - 1.0) < 0.005 && e < best / 1.02) {
         best = e;
         chosen = r;
