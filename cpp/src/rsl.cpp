@@ -15,6 +15,7 @@ namespace pcpg {
 namespace {
 
 using detail::golden_section_min;
+using detail::kSteadyBeat;
 using detail::periodicity;
 using detail::propose_constant_tempo;
 using detail::resample;
@@ -923,16 +924,20 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
   // The kept round: the lowest waveform error among the rounds whose fundamental the next
   // round confirmed (within 0.5 %), and the last round with a fundamental. The waveform error
   // does not see a frequency error, so a round whose fundamental was still moving is not
-  // taken for its shape alone; on a tie (2 %) the later round wins. The error here is the one
-  // against every period of the loop: against the last five, round 0 (read over the last three
-  // periods) looked better than it was, by the noise it had learned there.
+  // taken for its shape alone; on a tie (2 %) the later round wins. On a steady beat (or a copy
+  // resampled to one) the error here is the one against every period of the loop: against the
+  // last five, round 0 (read over the last three periods) looked better than it was, by the
+  // noise it had learned there. A drifting beat smears the mean of every period.
   {
     const int n = static_cast<int>(round_pattern.size());
     int last = -1;
     for (int r = 0; r < n; ++r)
       if (round_pattern[static_cast<size_t>(r)]) last = r;
     int chosen = last;
-    auto err = [&](int r) { return round_fold_error[static_cast<size_t>(r)]; };
+    auto err = [&](int r) {
+      const RslRound& rr = result->rounds[static_cast<size_t>(r)];
+      return rr.tempo_warped || rr.tempo_deviation <= kSteadyBeat ? round_fold_error[static_cast<size_t>(r)] : rr.error;
+    };
     double best = last >= 0 ? err(last) : 1e300;
     for (int r = last - 1; r >= 0; --r) {
       if (!round_pattern[static_cast<size_t>(r)] || !round_pattern[static_cast<size_t>(r + 1)]) continue;

@@ -238,7 +238,7 @@ bool propose_constant_tempo(const SignalView& s, const Normalization& norm, cons
   PhaseTrack track = track_phase(s, norm, active, weight, pattern_cycle(pattern, norm, active), wf);
   *deviation = track.deviation;
   *original = false;
-  if (warped && track.monotonic && track.deviation <= 0.25) {
+  if (warped && track.monotonic && track.deviation <= kSteadyBeat) {
     // The demonstration keeps a steady beat after all (an earlier round's cycle was wrong).
     *original = true;
     *phase0 = track.intercept;
@@ -246,7 +246,7 @@ bool propose_constant_tempo(const SignalView& s, const Normalization& norm, cons
     return true;
   }
   // A drifting beat bends the tracked line further than a cycle that does not fit makes it jump.
-  if (!track.monotonic || track.misfit >= 1.0 || track.deviation <= std::max(0.25, 3.0 * track.jitter)) return false;
+  if (!track.monotonic || track.misfit >= 1.0 || track.deviation <= std::max(kSteadyBeat, 3.0 * track.jitter)) return false;
   *phase0 = warp_to_constant_tempo(s, track, times, values);
   *slope = track.slope;
   // The round's cycle may be poor (a fundamental still wrong, harmonics missing): refine the

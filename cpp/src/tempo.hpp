@@ -10,6 +10,9 @@
 
 namespace pcpg::detail {
 
+/// A beat whose tracked phase stays within this of a straight line (rad) is steady.
+constexpr double kSteadyBeat = 0.25;
+
 /// The (normalised) demonstration interpolated on a uniform grid of n points over
 /// [begin, begin + length) (seconds from the first sample): (channels, n).
 Eigen::MatrixXd resample(const SignalView& s, const Normalization& norm, double begin, double length, int n);
