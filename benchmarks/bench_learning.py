@@ -10,7 +10,12 @@ Playback error is the waveform error of DESIGN.md: one learned cycle against one
 clean reference (generated) or the recording's last periods (recordings), best circular shift,
 RMS over the reference's standard deviation.
 
-Also times a 10-channel, 30 s demonstration (the built-in drumming recording's ten joints).
+Also times 10-channel demonstrations: a generated 30 s one (ten joints sharing a 1.2 Hz rhythm at
+30 Hz, the Kinect's rate, with 2 % noise) and the built-in 21.4 s drumming recording's ten joints.
+Evaluates the issue's targets (the "targets" entry): the fundamental never missed; playback error
+within 1.5x of the Fourier fit (per class; where the fit is exact, 1e-12 on noise-free signals, no
+ratio applies and the absolute errors are reported); RSL better than the pool on every class; the
+30 s, 10-channel demonstration under 2 s.
 Writes benchmarks/results/bench_learning.json. Usage: python benchmarks/bench_learning.py [--quick]
 """
 
@@ -151,17 +156,37 @@ def run_recordings(quick):
     return rows, "ok"
 
 
+def _timed_learning(t, x, names, repeats):
+    best = np.inf
+    for _ in range(repeats):
+        start = time.perf_counter()
+        result = pcpg.learn(t, x, names)
+        best = min(best, time.perf_counter() - start)
+    return dict(channels=x.shape[1], duration=float(t[-1] - t[0]), best_wall_time=best,
+                rounds=len(result.rounds), fundamental_hz=result.pattern.frequency_hz)
+
+
 def ten_channel_timing(repeats):
     demo = pcpg.default_demonstration()
     t, x = demo.time, demo.angles
     keep = t <= t[0] + 30.0
-    best = np.inf
-    for _ in range(repeats):
-        start = time.perf_counter()
-        result = pcpg.learn(t[keep], x[keep], list(demo.joint_names))
-        best = min(best, time.perf_counter() - start)
-    return dict(channels=x.shape[1], duration=float(t[keep][-1] - t[0]), best_wall_time=best,
-                rounds=len(result.rounds), fundamental_hz=result.pattern.frequency_hz)
+    return _timed_learning(t[keep], x[keep], list(demo.joint_names), repeats)
+
+
+def ten_channel_generated_timing(repeats, seed=7):
+    """Ten joints for 30 s at 30 Hz sharing a 1.2 Hz rhythm (1-3 harmonics each, 2 % noise)."""
+    rng = np.random.default_rng(seed)
+    w = 2 * np.pi * 1.2
+    t = np.arange(0.0, 30.0, 1 / 30)
+    x = np.empty((t.size, 10))
+    for c in range(10):
+        ks = tuple(range(1, int(rng.integers(1, 4)) + 1))
+        sig = harmonic_signal(w, ks, rng.uniform(0.1, 0.6, len(ks)), rng.uniform(0, 2 * np.pi, len(ks)),
+                              offset=rng.uniform(-0.5, 0.5))(t)
+        x[:, c] = sig + 0.02 * np.std(sig) * rng.normal(size=t.size)
+    row = _timed_learning(t, x, [f"joint{c}" for c in range(10)], repeats)
+    row["true_frequency_hz"] = 1.2
+    return row
 
 
 def _finite_or_none(value):
@@ -189,6 +214,44 @@ def summarise(rows):
     return table
 
 
+def markdown_rows(summary):
+    """The README's table rows (tests/test_cli_readme.py checks them against the JSON)."""
+    rows = []
+    for cls, s in summary.items():
+        rsl = "failed" if s["rsl_playback_median"] is None else f"{s['rsl_playback_median']:.2g}"
+        rows.append(f"| {cls} | {s['rsl_missed']}/{s['signals']} | {s['pool_missed']}/{s['signals']} | {rsl} | "
+                    f"{s['pool_playback_median']:.2g} | {s['fourier_playback_median']:.2g} | "
+                    f"{s['rsl_wall_median']:.2f} s |")
+    return rows
+
+
+def evaluate_targets(rows, summary, generated, exact=1e-9):
+    """The issue's four targets, each with what was measured and whether it was met."""
+    within = {}
+    for cls in summary:
+        rs = [r for r in rows if r["signal_class"] == cls]
+        fits = [r["fourier_true_period"]["playback_error"] for r in rs]
+        rsl = [np.inf if r["rsl"]["playback_error"] is None else r["rsl"]["playback_error"] for r in rs]
+        if max(fits) < exact:
+            within[cls] = dict(met=None, fourier_exact=True, rsl_median=_finite_or_none(np.median(rsl)),
+                               rsl_max=_finite_or_none(np.max(rsl)),
+                               note="the fit given the true period is exact on a noise-free signal: no ratio applies")
+        else:
+            ratios = [e / f for e, f in zip(rsl, fits)]
+            within[cls] = dict(met=bool(np.median(ratios) <= 1.5), ratio_median=_finite_or_none(np.median(ratios)),
+                               ratio_max=_finite_or_none(np.max(ratios)))
+    missed = sum(s["rsl_missed"] for s in summary.values())
+    better = {cls: bool(s["rsl_playback_median"] is not None and s["rsl_playback_median"] < s["pool_playback_median"])
+              for cls, s in summary.items()}
+    return dict(
+        fundamental_never_missed=dict(met=missed == 0, missed=missed, signals=len(rows)),
+        playback_within_1_5x_of_fourier=within,
+        rsl_better_than_pool_every_class=dict(met=all(better.values()), per_class=better),
+        ten_channel_30s_under_2s=dict(met=bool(generated["best_wall_time"] < 2.0),
+                                      wall_time=generated["best_wall_time"]),
+    )
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="a smaller suite (a smoke run)")
@@ -212,14 +275,19 @@ def main():
         print(r)
     timing = ten_channel_timing(1 if args.quick else 3)
     print(f"10 channels, {timing['duration']:.1f} s: {timing['best_wall_time']:.2f} s wall")
+    generated = ten_channel_generated_timing(1 if args.quick else 3)
+    print(f"10 generated channels, {generated['duration']:.1f} s: {generated['best_wall_time']:.2f} s wall "
+          f"({generated['fundamental_hz']:.4f} Hz)")
     summary = summarise(rows)
     for cls, s in summary.items():
         print(cls, s)
     result = dict(benchmark="bench_learning", machine=platform.machine(), seed=args.seed, quick=args.quick,
                   summary=summary, signals=rows, recordings=recordings, recordings_status=rec_status,
-                  ten_channel=timing,
-                  targets=dict(fundamental_never_missed=True, playback_within_of_fourier=1.5,
-                               rsl_better_than_pool_every_class=True, ten_channel_30s_wall_s=2.0))
+                  ten_channel=timing, ten_channel_generated=generated,
+                  targets=evaluate_targets(rows, summary, generated))
+    for name, target in result["targets"].items():
+        print(name, target)
+    print("\n".join(markdown_rows(summary)))
     out = Path(args.output)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(result, indent=2, allow_nan=False) + "\n")

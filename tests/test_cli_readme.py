@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import re
+import sys
 from pathlib import Path
 
 import pytest
@@ -51,6 +52,23 @@ def test_the_learning_methods_table_is_the_measured_one():
     rows = [ln for ln in source.read_text(encoding="utf-8").splitlines() if ln.startswith("|")]
     assert block.group(1).strip().splitlines() == rows, (
         "the README's learning-methods table differs from benchmarks/results/compare_headline.md: copy it")
+
+
+def test_the_rsl_benchmark_table_is_the_measured_one():
+    """The rows of the README's repeated-suggestion-learning table are bench_learning.json's."""
+    import json
+
+    result = ROOT / "benchmarks" / "results" / "bench_learning.json"
+    if not result.exists():
+        pytest.skip("benchmarks/results/bench_learning.json is not in this checkout")
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    try:
+        from bench_learning import markdown_rows
+    finally:
+        sys.path.remove(str(ROOT / "benchmarks"))
+    text = README.read_text(encoding="utf-8").splitlines()
+    for row in markdown_rows(json.loads(result.read_text())["summary"]):
+        assert row in text, f"the README's RSL table lacks the measured row {row}"
 
 
 def test_the_simulation_speed_table_is_the_measured_one():
