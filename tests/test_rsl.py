@@ -124,7 +124,7 @@ def _drifting(seed):
 
 
 def test_a_drifting_tempo_is_learned_at_its_mean_with_the_shape_of_one_cycle():
-    # Not every drifting signal is learned: over seeds 0-139, 122 (87 %) end within 0.5 % of the
+    # Not every drifting signal is learned: over seeds 0-139, 123 (88 %) end within 0.5 % of the
     # mean tempo with a waveform error under 0.15; the others lose the fundamental in the first
     # rounds (before the tempo is corrected) or learn a copy resampled with a poor cycle. Twenty
     # seeds, of which 19 pass today; fewer than 17 is a regression.
