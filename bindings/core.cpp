@@ -247,6 +247,7 @@ PYBIND11_MODULE(_core, m) {
       .def_readonly("fundamental", &pcpg::RslRound::fundamental)
       .def_readonly("error", &pcpg::RslRound::error)
       .def_readonly("channel_error", &pcpg::RslRound::channel_error)
+      .def_readonly("loop_error", &pcpg::RslRound::loop_error)
       .def_readonly("tempo_deviation", &pcpg::RslRound::tempo_deviation)
       .def_readonly("tempo_warped", &pcpg::RslRound::tempo_warped)
       .def_readonly("decision", &pcpg::RslRound::decision)

@@ -60,7 +60,7 @@ def test_many_harmonics_with_noise(seed):
 def test_noisy_signals_are_learned_about_as_well_as_a_fit_given_the_true_period():
     # The pattern is read over one whole pass of the loop, so every sample weighs the same, as
     # in a least-squares fit of the whole recording; read over the last few periods instead,
-    # the median was 2.3 times the fit's error on these signals (1.2 now).
+    # the median was 2.3 times the fit's error on these signals (1.1 now).
     ratios = []
     for seed in range(6):
         rng = np.random.default_rng(100 + seed)
@@ -74,6 +74,24 @@ def test_noisy_signals_are_learned_about_as_well_as_a_fit_given_the_true_period(
         fit = pcpg.learn(t, noisy, method="fourier", period=2 * np.pi / w, harmonics=rsl.pattern.max_harmonic)
         ratios.append(waveform_error(rsl.pattern, 0, sig, w) / waveform_error(fit.pattern, 0, sig, w))
     assert np.median(ratios) <= 1.5 and max(ratios) <= 2.5, np.round(ratios, 2)
+
+
+def test_the_kept_round_has_the_lowest_error_over_the_whole_loop():
+    # 20 dB SNR: round 0's pattern, read over its last three periods, compares best with the last
+    # five (it learned their noise); over every period of the loop the later round is better, and
+    # it is the one kept.
+    rng = np.random.default_rng(2026)
+    w = 2 * np.pi * 1.1
+    sig = harmonic_signal(w, (1, 2, 3), rng.uniform(0.3, 1.0, 3), rng.uniform(0, 2 * np.pi, 3), 0.2)
+    t, clean = _sampled(sig, 20.0, 30.0)
+    noisy = clean + np.sqrt(np.var(clean) / 100) * rng.normal(size=t.size)
+    result = pcpg.learn(t, noisy)
+    best = [r for r in result.rounds if r["best"]]
+    assert len(best) == 1
+    confirmed = [r for r, n in zip(result.rounds, result.rounds[1:])
+                 if abs(r["fundamental"] / n["fundamental"] - 1) < 0.005] + [result.rounds[-1]]
+    assert best[0]["loop_error"] <= min(r["loop_error"] for r in confirmed) * 1.02
+    assert all(0 < r["loop_error"] < 1 for r in result.rounds)
 
 
 def test_phase_relations_between_channels_survive_playback():

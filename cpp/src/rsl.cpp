@@ -383,7 +383,6 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
   std::shared_ptr<const Pattern> best_pattern;
   std::vector<std::shared_ptr<const Pattern>> round_pattern;  // per round; null without a fundamental
   std::vector<double> round_periodicity;
-  std::vector<double> round_fold_error;  // per round, see round_waveform_error
   std::string decision;
 
   for (int round = 0; round < o.max_rounds; ++round) {
@@ -605,7 +604,6 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
       if (round == 0 || !best_pattern) {
         round_pattern.push_back(nullptr);
         round_periodicity.push_back(0.0);
-        round_fold_error.push_back(1e300);
         rec.decision = "stop: no periodic component found";
         result->rounds.push_back(std::move(rec));
         return fail(Result::NoRhythm, "no periodic component found: the oscillators found no frequency in the "
@@ -614,7 +612,6 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
       rec.decision = "stop: the fundamental was lost";
       round_pattern.push_back(nullptr);
       round_periodicity.push_back(0.0);
-      round_fold_error.push_back(1e300);
       result->rounds.push_back(std::move(rec));
       break;
     }
@@ -740,8 +737,8 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
     // but a wrong period averages the components it does not fit out of it, so it serves only
     // to choose between rounds that agree on the fundamental (see "The kept round").
     std::vector<double> unused(static_cast<size_t>(C), 0.0);
-    round_fold_error.push_back(round_waveform_error(*pattern, norm, active, weight, full, loop_length, u_end,
-                                                    period, 1 << 20, &unused));
+    rec.loop_error = round_waveform_error(*pattern, norm, active, weight, full, loop_length, u_end, period, 1 << 20,
+                                          &unused);
 
     best_pattern = pattern;  // any pattern, for the checks below; the kept one is chosen at the end
     round_pattern.push_back(pattern);
@@ -936,7 +933,7 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
     int chosen = last;
     auto err = [&](int r) {
       const RslRound& rr = result->rounds[static_cast<size_t>(r)];
-      return rr.tempo_warped || rr.tempo_deviation <= kSteadyBeat ? round_fold_error[static_cast<size_t>(r)] : rr.error;
+      return rr.tempo_warped || rr.tempo_deviation <= kSteadyBeat ? rr.loop_error : rr.error;
     };
     double best = last >= 0 ? err(last) : 1e300;
     for (int r = last - 1; r >= 0; --r) {
@@ -977,6 +974,7 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
     e["fundamental"] = rr.fundamental;
     e["error"] = rr.error;
     e["channel_error"] = rr.channel_error;
+    e["loop_error"] = rr.loop_error;
     e["integrator"] = rr.integrator == Integrator::RK4 ? "rk4" : "euler";
     e["tempo_deviation"] = rr.tempo_deviation;
     e["tempo_warped"] = rr.tempo_warped;

@@ -463,6 +463,9 @@ class RslRound:
     def integrator(self) -> Integrator:
         ...
     @property
+    def loop_error(self) -> float:
+        ...
+    @property
     def loop_length(self) -> float:
         ...
     @property

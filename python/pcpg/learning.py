@@ -76,7 +76,12 @@ class LearnResult:
     history : LearnHistory
         Frequencies and amplitudes over simulated time.
     rounds : list of dict
-        One record per repeated-suggestion round (empty for ``method="pool"``).
+        One record per repeated-suggestion round (empty for ``method="pool"``): oscillators and
+        frequencies started and kept, amplitudes, harmonics, fundamental (rad/s), ``error`` (the
+        waveform error against the mean of the last five periods, which decides when to stop),
+        ``loop_error`` (against the mean of every period of the loop, which chooses the kept
+        round, ``best``, on a steady beat), tempo deviation, whether a resampled copy was
+        learned, integrator, and the ``decision`` that followed.
     options : dict
         Every option used, defaults included.
     wall_time : float
@@ -398,6 +403,7 @@ def _learn_rsl(t, x, names, ref, options, progress, source):
             "fundamental": r.fundamental,
             "error": r.error,
             "channel_error": list(r.channel_error),
+            "loop_error": r.loop_error,
             "simulated_time": r.duration,
             "loop": (r.loop_start, r.loop_length),
             "epsilon": r.epsilon,

@@ -84,6 +84,9 @@ struct RslRound {
   std::vector<std::vector<int>> harmonics;             ///< per channel; 0 = not a multiple of w_f
   double fundamental = 0.0;  ///< rad/s, 0 when none was found
   double error = 1.0;        ///< waveform error of the round's frozen pattern (RMS / std)
+  /// The same against the mean of every period of the loop rather than the last five: less noise
+  /// in the reference; it chooses the kept round when the beat is steady (or resampled).
+  double loop_error = 1.0;
   std::vector<double> channel_error;
   double tempo_deviation = 0.0;  ///< largest phase (rad) of the tracked beat off a steady one
   bool tempo_warped = false;     ///< learned a copy of the demonstration at its mean tempo
