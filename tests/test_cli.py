@@ -417,10 +417,13 @@ def test_rounds_table_marks_the_kept_round():
     rounds = [{"round": 0, "oscillators": [8, 8], "frequencies": [[1, 2, 3], [1]], "fundamental": 2 * np.pi,
                "error": 0.3, "decision": "next round"},
               {"round": 1, "oscillators": [3, 2], "frequencies": [[1, 2], [1]], "fundamental": 4 * np.pi,
-               "error": 0.01, "decision": "stop: error under tolerance", "best": True}]
-    text = rounds_table(rounds)
+               "error": 0.01, "loop_error": 0.0071, "decision": "stop: error under tolerance", "best": True}]
+    text = rounds_table(rounds, width=100)
     lines = text.splitlines()
     assert "1.000 Hz" in lines[1] and "2.000 Hz" in lines[2]
+    assert "loop error" in lines[0] and "0.0071" in lines[2] and "0.0100" in lines[2]
+    assert "  -  " in lines[1]  # a round without loop_error (a pattern file of an earlier version)
+    assert all(len(ln) <= 100 for ln in lines)
     assert lines[2].lstrip().startswith("1*")
     assert "16 (8/joint) -> 4" in lines[1]
     assert "stop: error under tolerance" in lines[2]

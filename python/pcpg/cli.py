@@ -331,11 +331,15 @@ def _mark_best(rounds: Sequence[dict], best: int | None) -> list[dict]:
 def rounds_table(rounds: Sequence[dict], width: int | None = None) -> str:
     """The repeated suggestion rounds as a text table; the decisions wrap to ``width`` columns
     (default: the terminal's, at least 40 for the decision), continued under their column."""
-    head = ("round", "oscillators (started -> kept)", "fundamental", "error", "decision")
+    head = ("round", "oscillators", "fundamental", "error", "loop error", "decision")
+    last = len(head) - 1  # the decision, which wraps
+
+    def number(value):
+        return f"{float(value):.4f}" if value is not None and math.isfinite(float(value)) else "-"
+
     rows = []
     for i, r in enumerate(rounds):
         w = _round_value(r, "fundamental", "fundamental_rad_s")
-        err = _round_value(r, "error", "waveform_error")
         osc = _oscillator_text(_round_value(r, "oscillators", "n_oscillators", "start_frequencies"))
         if "frequencies" in r:
             osc += f" -> {_oscillator_text(r['frequencies']).split(' ')[0]}"
@@ -343,21 +347,27 @@ def rounds_table(rounds: Sequence[dict], width: int | None = None) -> str:
             str(_round_value(r, "round", "index", default=i)) + ("*" if r.get("best") else ""),
             osc,
             _fmt_hz(float(w)) if w else "none",
-            f"{float(err):.4f}" if err is not None and math.isfinite(float(err)) else "-",
+            number(_round_value(r, "error", "waveform_error")),
+            number(r.get("loop_error")),
             str(_round_value(r, "decision", default="")),
         ))
     widths = [max(len(h), *(len(row[k]) for row in rows)) if rows else len(h) for k, h in enumerate(head)]
-    lines = ["  ".join(h if k == 4 else h.rjust(widths[k]) for k, h in enumerate(head))]
-    indent = sum(widths[:4]) + 2 * 4
+    lines = ["  ".join(h if k == last else h.rjust(widths[k]) for k, h in enumerate(head))]
+    indent = sum(widths[:last]) + 2 * last
     if width is None:
         width = shutil.get_terminal_size((100, 24)).columns
     room = max(40, width - indent)
     for row in rows:
-        decision = textwrap.wrap(row[4], room, break_long_words=False, break_on_hyphens=False) or [""]
-        lines.append("  ".join(c if k == 4 else c.rjust(widths[k]) for k, c in enumerate((*row[:4], decision[0]))))
+        decision = textwrap.wrap(row[last], room, break_long_words=False, break_on_hyphens=False) or [""]
+        lines.append("  ".join(c if k == last else c.rjust(widths[k])
+                               for k, c in enumerate((*row[:last], decision[0]))))
         lines.extend(" " * indent + more for more in decision[1:])
     if any(r.get("best") for r in rounds):
-        lines.append("(* the round whose pattern is kept; error: RMS over one cycle / standard deviation)")
+        lines.extend(textwrap.wrap(
+            "(* the round whose pattern is kept; oscillators: started -> kept; error: RMS over one cycle / "
+            "standard deviation, against the mean "
+            "of the last five periods, decides when to stop; loop error: the same against the mean of every "
+            "period of the loop, chooses the kept round on a steady beat)", max(40, width)))
     return "\n".join(lines)
 
 
