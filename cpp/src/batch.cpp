@@ -12,6 +12,16 @@ namespace pcpg {
 
 using detail::say;
 
+namespace {
+
+/// Slope at sample k of channel c from its neighbours (one-sided at the ends): Catmull-Rom.
+double finite_difference_slope(const SignalView& s, int k, int c) {
+  const int lo = std::max(0, k - 1), hi = std::min(s.samples - 1, k + 1);
+  return (s.value(hi, c) - s.value(lo, c)) / (s.times[hi] - s.times[lo]);
+}
+
+}  // namespace
+
 void interpolate(const SignalView& s, double t, int* hint, double* out) noexcept {
   const int last = s.samples - 1;
   int k = (*hint >= 0 && *hint < last) ? *hint : 0;
@@ -38,12 +48,9 @@ void interpolate(const SignalView& s, double t, int* hint, double* out) noexcept
       out[c] = h00 * s.value(k, c) + h10 * h * m0[c] + h01 * s.value(k + 1, c) + h11 * h * m1[c];
     return;
   }
-  for (int c = 0; c < s.channels; ++c) {
-    const double v0 = s.value(k, c), v1 = s.value(k + 1, c);
-    const double m0 = k > 0 ? (v1 - s.value(k - 1, c)) / (t1 - s.times[k - 1]) : (v1 - v0) / h;
-    const double m1 = k + 2 <= last ? (s.value(k + 2, c) - v0) / (s.times[k + 2] - t0) : (v1 - v0) / h;
-    out[c] = h00 * v0 + h10 * h * m0 + h01 * v1 + h11 * h * m1;
-  }
+  for (int c = 0; c < s.channels; ++c)
+    out[c] = h00 * s.value(k, c) + h10 * h * finite_difference_slope(s, k, c) + h01 * s.value(k + 1, c) +
+             h11 * h * finite_difference_slope(s, k + 1, c);
 }
 
 void spline_slopes(const SignalView& s, double* m) {
@@ -54,10 +61,7 @@ void spline_slopes(const SignalView& s, double* m) {
   auto delta = [&](int k, int c) { return (s.value(k + 1, c) - s.value(k, c)) / h(k); };
   if (n < 4) {  // too few knots for not-a-knot ends: the finite differences of interpolate()
     for (int k = 0; k < n; ++k)
-      for (int c = 0; c < C; ++c) {
-        const int lo = std::max(0, k - 1), hi = std::min(n - 1, k + 1);
-        at(k, c) = (s.value(hi, c) - s.value(lo, c)) / (s.times[hi] - s.times[lo]);
-      }
+      for (int c = 0; c < C; ++c) at(k, c) = finite_difference_slope(s, k, c);
     return;
   }
   // Tridiagonal system in the slopes (lower a, diagonal b, upper u, right-hand side in m):

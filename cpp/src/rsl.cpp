@@ -130,9 +130,9 @@ double find_fundamental(std::vector<std::vector<Peak>>& peaks, const Eigen::Vect
 /// Waveform error (DESIGN.md) of a round: one cycle of the pattern against one period of the
 /// demonstration (the mean of its last `max_cycles` periods, at most as many as the loop holds,
 /// before the end of the round, at loop time u_end of the loop grid `full`, nf columns over
-/// loop_length) on the same phase grid, best
-/// circular shift (one shift for all channels, so their relative phases count), RMS over the
-/// standard deviation, channels weighted by their share of the motion. A frequency error or a
+/// loop_length) on the same phase grid, best circular shift (one shift for all channels, so
+/// their relative phases count), RMS over the standard deviation, channels weighted by their
+/// share of the motion; per channel into channel_error when given. A frequency error or a
 /// drifting tempo does not enter it; the fundamental is judged separately.
 double round_waveform_error(const Pattern& pattern, const Normalization& norm, const std::vector<int>& active,
                             const Eigen::VectorXd& weight, const Eigen::MatrixXd& full, double loop_length,
@@ -206,7 +206,7 @@ double round_waveform_error(const Pattern& pattern, const Normalization& norm, c
   for (int a = 0; a < A; ++a) {
     const int c = active[static_cast<size_t>(a)];
     const double e = e_sum[a];
-    (*channel_error)[static_cast<size_t>(c)] = e;
+    if (channel_error) (*channel_error)[static_cast<size_t>(c)] = e;
     sq += weight[c] * e * e;
     weights += weight[c];
   }
@@ -736,9 +736,8 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
     // The same against the mean of every period of the loop: far less noise in the reference,
     // but a wrong period averages the components it does not fit out of it, so it serves only
     // to choose between rounds that agree on the fundamental (see "The kept round").
-    std::vector<double> unused(static_cast<size_t>(C), 0.0);
     rec.loop_error = round_waveform_error(*pattern, norm, active, weight, full, loop_length, u_end, period, 1 << 20,
-                                          &unused);
+                                          nullptr);
 
     best_pattern = pattern;  // any pattern, for the checks below; the kept one is chosen at the end
     round_pattern.push_back(pattern);
