@@ -139,6 +139,37 @@ PYBIND11_MODULE(_core, m) {
         },
         "times"_a, "values"_a);
 
+  py::class_<pcpg::PeriodOptions>(m, "PeriodOptions")
+      .def(py::init<>())
+      .def_readwrite("band_low", &pcpg::PeriodOptions::band_low)
+      .def_readwrite("band_high", &pcpg::PeriodOptions::band_high)
+      .def_readwrite("min_prominence", &pcpg::PeriodOptions::min_prominence)
+      .def_readwrite("near_highest", &pcpg::PeriodOptions::near_highest)
+      .def_readwrite("max_lag_fraction", &pcpg::PeriodOptions::max_lag_fraction)
+      .def_readwrite("points_per_fastest_period", &pcpg::PeriodOptions::points_per_fastest_period);
+
+  py::class_<pcpg::PeriodEstimate>(m, "PeriodEstimate")
+      .def_readonly("found", &pcpg::PeriodEstimate::found)
+      .def_readonly("period", &pcpg::PeriodEstimate::period)
+      .def_readonly("strength", &pcpg::PeriodEstimate::strength)
+      .def_readonly("share", &pcpg::PeriodEstimate::share)
+      .def_readonly("cycles", &pcpg::PeriodEstimate::cycles)
+      .def_readonly("duration", &pcpg::PeriodEstimate::duration)
+      .def_readonly("channel_periodicity", &pcpg::PeriodEstimate::channel_periodicity)
+      .def_readonly("channel_weight", &pcpg::PeriodEstimate::channel_weight)
+      .def_readonly("acf", &pcpg::PeriodEstimate::acf)
+      .def_readonly("lag_step", &pcpg::PeriodEstimate::lag_step)
+      .def_readonly("reason", &pcpg::PeriodEstimate::reason);
+
+  m.def("estimate_period",
+        [](const Eigen::Ref<const Eigen::VectorXd>& times, const Eigen::Ref<const RowMatrix>& values,
+           const pcpg::PeriodOptions& options) {
+          pcpg::SignalView s = view(times, values);
+          py::gil_scoped_release release;
+          return pcpg::estimate_period(s, options);
+        },
+        "times"_a, "values"_a, "options"_a = pcpg::PeriodOptions{});
+
   py::class_<pcpg::Pattern, std::shared_ptr<pcpg::Pattern>>(m, "Pattern")
       .def(py::init([](double fundamental, const std::vector<py::tuple>& channels, const std::string& provenance) {
              std::vector<pcpg::Channel> out;
@@ -227,6 +258,8 @@ PYBIND11_MODULE(_core, m) {
       .def_readwrite("integer_tolerance", &pcpg::RslOptions::integer_tolerance)
       .def_readwrite("residual_threshold", &pcpg::RslOptions::residual_threshold)
       .def_readwrite("min_periodicity", &pcpg::RslOptions::min_periodicity)
+      .def_readwrite("min_strength", &pcpg::RslOptions::min_strength)
+      .def_readwrite("min_share", &pcpg::RslOptions::min_share)
       .def_readwrite("reference_channel", &pcpg::RslOptions::reference_channel)
       .def_readwrite("seed", &pcpg::RslOptions::seed)
       .def_readwrite("record_interval", &pcpg::RslOptions::record_interval);

@@ -9,6 +9,7 @@ add_library(pcpg STATIC
   src/pattern_io.cpp
   src/rsl.cpp
   src/tempo.cpp
+  src/metrics.cpp
   src/afs.cpp
 )
 add_library(pcpg::pcpg ALIAS pcpg)

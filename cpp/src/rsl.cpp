@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "pcpg/math.hpp"
+#include "pcpg/metrics.hpp"
 #include "golden.hpp"
 #include "tempo.hpp"
 
@@ -292,6 +293,33 @@ std::vector<Peak> merge_and_prune(std::vector<Peak> peaks, double tolerance, dou
   return out;
 }
 
+/// Periods held, rounded down to two decimals: 1.996 periods must not read as "2".
+std::string periods_text(double cycles) {
+  std::ostringstream os;
+  os.setf(std::ios::fixed);
+  os.precision(2);
+  os << std::floor(cycles * 100.0) / 100.0;
+  return os.str();
+}
+
+/// "LShoulderRoll, RShoulderRoll": the channels that carry the rhythm most (weight >= 0.25 of
+/// the largest), strongest first, at most four.
+std::string carriers(const PeriodEstimate& e, const std::vector<std::string>& names) {
+  std::vector<int> order;
+  for (size_t c = 0; c < e.channel_weight.size(); ++c)
+    if (e.channel_weight[c] >= 0.25) order.push_back(static_cast<int>(c));
+  std::sort(order.begin(), order.end(), [&](int a, int b) {
+    return e.channel_weight[static_cast<size_t>(a)] > e.channel_weight[static_cast<size_t>(b)];
+  });
+  std::string out;
+  for (size_t i = 0; i < order.size() && i < 4; ++i) {
+    if (i > 0) out += ", ";
+    out += names[static_cast<size_t>(order[i])];
+  }
+  if (order.size() > 4) out += " and " + std::to_string(order.size() - 4) + " more";
+  return out;
+}
+
 }  // namespace
 
 Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, const RslOptions& o, RslResult* result,
@@ -331,36 +359,66 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
   for (int c : active) weight[c] = norm.scale[c] * norm.scale[c];
   weight /= weight.maxCoeff();
 
+  // The first estimate of the fundamental comes from the recording itself (its autocorrelation,
+  // pcpg/metrics.hpp), not from the oscillators on the loop: a short recording replayed as a loop
+  // has spectral lines at multiples of 1 / D that round 0 would lock onto. The estimate also
+  // decides whether there is a rhythm to learn, and which joints carry it.
+  PeriodOptions po;
+  po.band_low = o.band_low;
+  po.band_high = o.band_high;
+  const PeriodEstimate estimate = estimate_period(s, po);
   *result = RslResult{};
-  std::mt19937 rng(o.seed);
-  std::uniform_real_distribution<double> jitter(-0.2, 0.2);
+  result->estimate = estimate;
+  if (!estimate.found) return fail(Result::NoRhythm, "no periodic component found: " + estimate.reason);
+  const std::string carried = carriers(estimate, names);
+  const std::string rhythm_text = "period " + fmt(estimate.period, 3) + " s (" + fmt(1.0 / estimate.period, 3) +
+                                  " Hz), carried by " + carried;
+  if (estimate.cycles < 2.0)
+    return fail(Result::TooShort, "the recording lasts " + fmt(D, 4) + " s, which holds only " +
+                                      periods_text(estimate.cycles) + " periods of its strongest repetition (" +
+                                      rhythm_text + "); at least two are needed");
+  if (estimate.strength < o.min_strength)
+    return fail(Result::NoRhythm, "no periodic component found: the strongest repetition (" + rhythm_text +
+                                      ") resembles itself one period later by only " +
+                                      fmt(100.0 * std::max(0.0, estimate.strength), 3) + " % (at least " +
+                                      fmt(100.0 * o.min_strength, 3) + " % needed)");
+  if (estimate.share < o.min_share)
+    return fail(Result::NoRhythm, "no periodic component found: the repetition (" + rhythm_text + ") holds only " +
+                                      fmt(100.0 * estimate.share, 3) + " % of the motion (at least " +
+                                      fmt(100.0 * o.min_share, 3) + " % needed); the rest does not repeat");
+  // From here on the joints count by how much they carry the rhythm: their share of the motion
+  // times their periodicity squared. A joint that moves without the rhythm is learned (its
+  // offset and whatever components it has) but does not vote on the fundamental, the
+  // periodicity or the error.
+  for (int c : active) weight[c] = estimate.channel_weight[static_cast<size_t>(c)];
+  const double w_estimate = kTwoPi / estimate.period;
 
-  // Round-0 suggestions: a dense geometric spread over the band of fundamentals, jittered by the
-  // seed, continued at the same density above the band up to the harmonic ceiling (the band
-  // limits the fundamental only; its harmonics may lie far above it).
+  std::mt19937 rng(o.seed);
+  std::uniform_real_distribution<double> jitter(-kPi, kPi);
+
+  // Round-0 suggestions: every moving channel starts with oscillators at the harmonics of the
+  // estimate, up to the harmonic ceiling, at zero amplitude and phases drawn from the seed; the
+  // frequencies adapt from there (fast, first_round_epsilon), and the assessment of round 0 finds
+  // the fundamental they agree on.
   std::vector<std::vector<Suggestion>> suggest(static_cast<size_t>(C));
-  const int n0 = o.initial_oscillators;
-  const double log_step = n0 > 1 ? std::log(o.band_high / o.band_low) / (n0 - 1) : 0.0;
-  const double spread_top = o.harmonic_ceiling > 0.0 ? o.harmonic_ceiling
-                                                     : std::min(12.0 * o.band_high, nyquist_quarter);
-  std::vector<double> spread;
-  for (int i = 0; i < n0; ++i) spread.push_back(std::log(o.band_low) + log_step * i);
-  if (log_step > 0.0)
-    for (double lw = std::log(o.band_high) + log_step;
-         lw <= std::log(spread_top) && static_cast<int>(spread.size()) < o.max_oscillators; lw += log_step)
-      spread.push_back(lw);
-  for (int c : active)
-    for (double base : spread) {
-      double lw = base + (n0 > 1 ? jitter(rng) * log_step : 0.0);
-      lw = std::clamp(lw, std::log(o.band_low), std::log(std::max(spread_top, o.band_high)));
-      suggest[static_cast<size_t>(c)].push_back({std::exp(lw), 0.0, 0.0});
-    }
-  // Reference channel: given, or the active channel with the largest spread (raw units).
+  const double ceiling0 = o.harmonic_ceiling > 0.0 ? o.harmonic_ceiling : std::min(12.0 * w_estimate, nyquist_quarter);
+  const int harmonics0 = std::clamp(static_cast<int>(std::floor(ceiling0 / w_estimate * 1.0001)), 1, o.initial_oscillators);
+  // Below the estimate, its half and third: an autocorrelation peak at a harmonic's period can
+  // outgrow the one at the true period when the tempo drifts (the harmonics decorrelate first),
+  // and an oscillator there lets round 0 find the true fundamental; where nothing is, it keeps no
+  // amplitude and is pruned.
+  for (int c : active) {
+    auto& list = suggest[static_cast<size_t>(c)];
+    for (int k = 1; k <= harmonics0; ++k) list.push_back({k * w_estimate, 0.0, jitter(rng), k});
+    for (int d = 2; d <= 3; ++d)
+      if (w_estimate / d >= o.band_low) list.push_back({w_estimate / d, 0.0, jitter(rng), 0});
+  }
+  // Reference channel: given, or the channel that carries the rhythm most.
   int ref_channel = o.reference_channel;
   if (ref_channel < 0 || ref_channel >= C || norm.constant[ref_channel]) {
     ref_channel = active.front();
     for (int c : active)
-      if (norm.scale[c] > norm.scale[ref_channel]) ref_channel = c;
+      if (weight[c] > weight[ref_channel]) ref_channel = c;
   }
   int ref_slot = 0;  // index of the reference among the reference channel's suggestions
 
@@ -380,6 +438,8 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
   Eigen::VectorXd offset_prev = Eigen::VectorXd::Zero(C);
   bool fundamental_stable = false;
   double simulated = 0.0;
+  // Round 0 already replays a whole number of periods of the estimate: no seam.
+  splice_loop(taught, norm, estimate.period, fs, &loop_start, &loop_length);
   std::shared_ptr<const Pattern> best_pattern;
   std::vector<std::shared_ptr<const Pattern>> round_pattern;  // per round; null without a fundamental
   std::vector<double> round_periodicity;
@@ -439,11 +499,11 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
     learner.set_state(x, y, w, a, p, c0);
 
     double round_time;
-    if (round == 0) {
-      // 30 periods of the slowest plausible rhythm.
-      round_time = o.first_round_time > 0.0 ? o.first_round_time : 30.0 * kTwoPi / o.band_low;
+    if (round == 0 && o.first_round_time > 0.0) {
+      round_time = o.first_round_time;
     } else {
-      round_time = std::clamp(o.round_periods * kTwoPi / fundamental_prev, o.min_round_time, o.max_round_time);
+      const double w_round = round == 0 ? w_estimate : fundamental_prev;
+      round_time = std::clamp(o.round_periods * kTwoPi / w_round, o.min_round_time, o.max_round_time);
     }
     rec.duration = round_time;
     // The round: a main part, then a tail over which the oscillators' state is sampled, so that
@@ -454,7 +514,7 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
     // demonstration then weighs the same in the amplitudes and phases, as in a fit over all of
     // it, instead of the last few seconds the learning rate remembers.
     // Round 0 knows no period yet and its oscillators may still be moving: a short tail only.
-    const double period_guess = round == 0 ? 0.5 : kTwoPi / fundamental_prev;
+    const double period_guess = round == 0 ? estimate.period : kTwoPi / fundamental_prev;
     const double short_tail = std::min(0.25 * round_time, std::max(3.0 * period_guess, 1.0));
     const double tail = round == 0 ? short_tail : std::max(short_tail, std::min(loop_length, 0.5 * round_time));
     const double spacing = std::min(period_guess / 16.0, short_tail / 32.0);
@@ -576,18 +636,6 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
     double wf = lowest < o.band_high
                     ? find_fundamental(peaks, weight, lowest, o.band_high, ceiling_guess, o.integer_tolerance)
                     : 0.0;
-    if (!(wf > 0.0) && round == 0) {
-      std::vector<std::vector<Peak>> probe = peaks;
-      const double slow = find_fundamental(probe, weight, o.band_low, o.band_high, ceiling_guess, o.integer_tolerance);
-      if (slow > 0.0 && slow < lowest) {
-        rec.fundamental = slow;
-        rec.decision = "stop: recording too short";
-        result->rounds.push_back(std::move(rec));
-        return fail(Result::TooShort, "the recording lasts " + fmt(D) + " s, which holds " +
-                                          fmt(D * slow / kTwoPi, 4) + " periods of its " + fmt(slow / kTwoPi) +
-                                          " Hz rhythm; at least two are needed");
-      }
-    }
     rec.fundamental = wf;
     rec.frequencies.assign(static_cast<size_t>(C), {});
     rec.amplitudes.assign(static_cast<size_t>(C), {});
@@ -620,8 +668,9 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
     if (D < 2.0 * period * (1.0 - 1e-9)) {
       rec.decision = "stop: recording too short";
       result->rounds.push_back(std::move(rec));
-      return fail(Result::TooShort, "the recording lasts " + fmt(D) + " s, which holds " + fmt(D / period, 4) +
-                                        " periods of its " + fmt(wf / kTwoPi) + " Hz rhythm; at least two are needed");
+      return fail(Result::TooShort, "the recording lasts " + fmt(D, 4) + " s, which holds only " +
+                                        periods_text(D / period) + " periods of the " + fmt(wf / kTwoPi) +
+                                        " Hz rhythm the oscillators found; at least two are needed");
     }
 
     // Periodicity of the demonstration itself at one period: a ramp or noise is not a rhythm.
@@ -951,8 +1000,9 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
   }
   if (result->periodicity < o.min_periodicity) {
     const double period = kTwoPi / best_pattern->fundamental();
-    return fail(Result::NoRhythm, "no periodic component found: the recording resembles itself one period (" +
-                                      fmt(period, 3) + " s) later by only " + fmt(100.0 * result->periodicity, 3) +
+    return fail(Result::NoRhythm, "no periodic component found: over the joints that carry it (" + carried +
+                                      "), the recording resembles itself one period (" + fmt(period, 3) +
+                                      " s) later by only " + fmt(100.0 * std::clamp(result->periodicity, 0.0, 1.0), 3) +
                                       " %");
   }
 
@@ -981,6 +1031,12 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
     log.push_back(e);
   }
   prov["method"] = "rsl";
+  prov["estimate"] = {{"period", estimate.period},
+                      {"strength", estimate.strength},
+                      {"share", estimate.share},
+                      {"cycles", estimate.cycles},
+                      {"channel_periodicity", estimate.channel_periodicity},
+                      {"channel_weight", estimate.channel_weight}};
   prov["rounds"] = log;
   prov["best_round"] = result->best_round;
   prov["periodicity"] = result->periodicity;

@@ -217,18 +217,15 @@ double periodicity(const SignalView& s, const Normalization& norm, const std::ve
   const Eigen::MatrixXd grid = resample(s, norm, 0.0, D, n);
   const int lag = static_cast<int>(std::lround(kTwoPi / w / (D / n)));
   if (lag < 1 || lag >= n) return 0.0;
-  double num = 0.0, den = 0.0, drift = 0.0;
+  double num = 0.0, den = 0.0;
   for (int c : active) {
     const Eigen::VectorXd v = grid.row(c).transpose();
     const Eigen::VectorXd head = v.head(n - lag), tail = v.tail(n - lag);
     const double mean = v.mean();
     num += weight[c] * (tail - head).squaredNorm() / (n - lag);
     den += weight[c] * 2.0 * (v.array() - mean).square().sum() / n;
-    drift = std::max(drift, std::sqrt(weight[c]) * std::abs((tail - head).mean()));
   }
-  double p = den > 0.0 ? 1.0 - num / den : 0.0;
-  if (drift > 0.2) p = std::min(p, 0.0);
-  return p;
+  return den > 0.0 ? 1.0 - num / den : 0.0;
 }
 
 bool propose_constant_tempo(const SignalView& s, const Normalization& norm, const std::vector<int>& active,

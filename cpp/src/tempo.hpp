@@ -18,8 +18,10 @@ constexpr double kSteadyBeat = 0.25;
 Eigen::MatrixXd resample(const SignalView& s, const Normalization& norm, double begin, double length, int n);
 
 /// How much the demonstration resembles itself one period (2 pi / w) later: 1 - E|x(t + T) -
-/// x(t)|^2 / (2 var x), channels weighted by `weight`; about 0 for noise, and 0 at most for a
-/// trend that moves more than 0.2 amplitudes a period (a ramp repeats its shape but not its level).
+/// x(t)|^2 / (2 var x), channels weighted by `weight`; about 0 for noise. A slow drift of the
+/// posture lowers it only by its own size: a ramp, whose differences one period apart are small,
+/// is refused before learning by the period estimate (pcpg/metrics.hpp), whose autocorrelation
+/// has no prominent peak for it.
 double periodicity(const SignalView& s, const Normalization& norm, const std::vector<int>& active,
                    const Eigen::VectorXd& weight, double w);
 

@@ -4,6 +4,7 @@
 #include "pcpg/batch.hpp"
 #include "pcpg/learner.hpp"
 #include "pcpg/math.hpp"
+#include "pcpg/metrics.hpp"
 #include "pcpg/pattern.hpp"
 #include "pcpg/pattern_generator.hpp"
 #include "pcpg/pattern_io.hpp"

@@ -1,8 +1,11 @@
 // Repeated suggestion learning (RSL): rounds of suggest -> learn -> assess -> re-suggest around
 // the oscillator pools of pcpg::Learner (DESIGN.md, "Repeated suggestion learning").
 //
-// Round 0 starts every channel from a dense geometric spread over the band of plausible
-// fundamentals. After each round the learned oscillators are assessed: those that converged to
+// Before round 0 the recording's own period is estimated from its autocorrelation
+// (pcpg/metrics.hpp): it decides whether there is a rhythm to learn (at least two periods, a
+// clear repetition, a share of the motion) and which joints carry it, and round 0 starts every
+// moving channel at the harmonics of that estimate, replaying a whole number of its periods.
+// After each round the learned oscillators are assessed: those that converged to
 // one frequency are merged, those with negligible amplitude pruned, and the fundamental w_f is
 // identified as the largest frequency in the band of which every kept component (energy
 // weighted) is an integer multiple; its candidates are the kept frequencies, their integer
@@ -26,6 +29,7 @@
 
 #include "pcpg/batch.hpp"
 #include "pcpg/learner.hpp"
+#include "pcpg/metrics.hpp"
 #include "pcpg/pattern.hpp"
 #include "pcpg/result.hpp"
 
@@ -64,8 +68,13 @@ struct RslOptions {
   double integer_tolerance = 0.03;   ///< |w / w_f - k| <= integer_tolerance * k
   double residual_threshold = 0.03;  ///< residual amplitude (normalised) worth an oscillator
   double min_periodicity = 0.3;      ///< below: no periodic component
+  /// The recording's own estimate of its period (pcpg/metrics.hpp) must repeat at least this
+  /// well (combined autocorrelation over the joints that carry it) ...
+  double min_strength = 0.25;
+  /// ... and hold at least this share of the motion, or there is no rhythm to learn.
+  double min_share = 0.05;
   int reference_channel = -1;        ///< -1: chosen from the data
-  unsigned seed = 0;                 ///< jitter of the round-0 spread
+  unsigned seed = 0;                 ///< start phases of the round-0 oscillators
   double record_interval = 0.1;      ///< history record interval (s); <= 0 none
 };
 
@@ -101,6 +110,7 @@ struct RslResult {
   int best_round = 0;
   double simulated_time = 0.0;
   double periodicity = 0.0;  ///< similarity of the demonstration with itself one period later
+  PeriodEstimate estimate;   ///< the recording's own period estimate that started round 0
 };
 
 /// Called with (round, simulated s of the round done, the round's total, simulated s overall);

@@ -1,0 +1,68 @@
+// Measures of a demonstration that the learner, the baselines, the loaders and the benchmarks
+// share: the period of its rhythm, read from the recording itself.
+//
+// The period comes from the autocorrelation of the recording on a uniform grid, not from the
+// spectrum of the recording replayed as a loop: a loop of length D has spectral lines at
+// multiples of 1/D that a short recording's rhythm cannot outweigh, and an oscillator started
+// from the band locks onto them (DESIGN.md, "Real recordings"). Every moving channel contributes
+// its own normalised autocorrelation r_c(L), weighted by its share of the motion times the square
+// of its own periodicity (its highest autocorrelation peak in the band): a joint that carries the
+// rhythm votes, a joint that only drifts or jumps does not veto it, and a joint that barely moves
+// cannot outvote the ones that do. The period is the first peak of the combined autocorrelation
+// that reaches `near_highest` of the highest one (a multiple of the period repeats as well as the
+// period; a signal without energy at its fundamental still peaks at its true period), refined by
+// a parabola through the peak and its neighbours.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "pcpg/batch.hpp"
+
+namespace pcpg {
+
+struct PeriodOptions {
+  double band_low = 2.0 * 3.14159265358979323846 * 0.2;   ///< lowest fundamental (rad/s)
+  double band_high = 2.0 * 3.14159265358979323846 * 5.0;  ///< highest fundamental (rad/s)
+  /// A peak counts when it rises this far above the lowest value of the autocorrelation at
+  /// shorter lags: the slow decay of a smooth, slow motion is not a repetition.
+  double min_prominence = 0.25;
+  /// The period is the first peak at least this fraction of the highest (else a multiple of it).
+  double near_highest = 0.85;
+  /// Lags up to half the recording are examined for the period (two periods at least); when no
+  /// repetition is found there, lags up to this fraction of the recording are examined to tell a
+  /// rhythm too slow for the recording from no rhythm at all.
+  double max_lag_fraction = 0.75;
+  /// The grid: at most this many points per period of band_high (and never finer than the
+  /// recording's own mean sampling interval).
+  double points_per_fastest_period = 16.0;
+};
+
+/// What estimate_period found. A period is reported whenever the combined autocorrelation has a
+/// prominent peak in the band; whether that is a usable rhythm is for the caller to judge from
+/// `strength`, `share` and `cycles`.
+struct PeriodEstimate {
+  bool found = false;
+  double period = 0.0;    ///< s
+  double strength = 0.0;  ///< combined autocorrelation at the period, in [-1, 1]: 1 repeats exactly
+  double share = 0.0;     ///< share of the motion (variance) that repeats at the period, in [0, 1]
+  double cycles = 0.0;    ///< periods the recording holds (duration / period)
+  double duration = 0.0;  ///< s
+  /// Per channel: its own autocorrelation at the period (0 for a constant channel).
+  std::vector<double> channel_periodicity;
+  /// Per channel: share of the motion times its periodicity squared (clamped at 0), largest = 1;
+  /// how much the channel carries the rhythm (0 for constant channels or without a period).
+  std::vector<double> channel_weight;
+  /// The combined autocorrelation on the grid: lag_step s apart from lag 0.
+  std::vector<double> acf;
+  double lag_step = 0.0;  ///< s
+  /// Why nothing was found (empty when found).
+  std::string reason;
+};
+
+/// The period of the common rhythm of the channels of `signal` (see the header comment).
+/// Allocates; not for a real-time loop. Invalid options or a signal that validate() refuses give
+/// found = false with the reason.
+PeriodEstimate estimate_period(const SignalView& signal, const PeriodOptions& options = {});
+
+}  // namespace pcpg

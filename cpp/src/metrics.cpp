@@ -1,0 +1,167 @@
+#include "pcpg/metrics.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "pcpg/math.hpp"
+#include "tempo.hpp"
+
+namespace pcpg {
+namespace {
+
+/// Indices i in [lo, hi] of local maxima of a whose rise above the lowest value of a[0..i] is at
+/// least `prominence`.
+std::vector<int> prominent_peaks(const std::vector<double>& a, int lo, int hi, double prominence) {
+  std::vector<int> out;
+  if (a.size() < 3) return out;
+  hi = std::min(hi, static_cast<int>(a.size()) - 2);
+  double low = a[0];
+  for (int i = 1; i <= hi; ++i) {
+    low = std::min(low, a[static_cast<size_t>(i)]);
+    if (i < lo) continue;
+    const double v = a[static_cast<size_t>(i)];
+    if (v > a[static_cast<size_t>(i - 1)] && v >= a[static_cast<size_t>(i + 1)] && v - low >= prominence)
+      out.push_back(i);
+  }
+  return out;
+}
+
+/// Vertex of the parabola through a[i-1], a[i], a[i+1] (a lag in grid steps).
+double refine(const std::vector<double>& a, int i) {
+  const double y0 = a[static_cast<size_t>(i - 1)], y1 = a[static_cast<size_t>(i)], y2 = a[static_cast<size_t>(i + 1)];
+  const double den = y0 - 2.0 * y1 + y2;
+  return i + (den < 0.0 ? std::clamp(0.5 * (y0 - y2) / den, -0.5, 0.5) : 0.0);
+}
+
+double at_lag(const std::vector<double>& a, double lag) {
+  const int i = static_cast<int>(std::floor(lag));
+  if (i < 0) return a.front();
+  if (i + 1 >= static_cast<int>(a.size())) return a.back();
+  const double f = lag - i;
+  return (1.0 - f) * a[static_cast<size_t>(i)] + f * a[static_cast<size_t>(i + 1)];
+}
+
+}  // namespace
+
+PeriodEstimate estimate_period(const SignalView& s, const PeriodOptions& o) {
+  PeriodEstimate e;
+  std::string problem;
+  if (!ok(validate(s, &problem))) {
+    e.reason = problem;
+    return e;
+  }
+  if (!(o.band_low > 0.0) || !(o.band_high > o.band_low) || !std::isfinite(o.band_high) ||
+      !(o.near_highest > 0.0 && o.near_highest <= 1.0) || !(o.max_lag_fraction > 0.0 && o.max_lag_fraction < 1.0) ||
+      !(o.points_per_fastest_period >= 2.0) || !(o.min_prominence >= 0.0)) {
+    e.reason = "period options: need 0 < band_low < band_high, 0 < near_highest <= 1, 0 < max_lag_fraction < 1, "
+               "points_per_fastest_period >= 2, min_prominence >= 0";
+    return e;
+  }
+  const int C = s.channels;
+  const double D = s.duration();
+  e.duration = D;
+  e.channel_periodicity.assign(static_cast<size_t>(C), 0.0);
+  e.channel_weight.assign(static_cast<size_t>(C), 0.0);
+  const Normalization norm = compute_normalization(s);
+  std::vector<int> active;
+  for (int c = 0; c < C; ++c)
+    if (!norm.constant[c]) active.push_back(c);
+  if (active.empty()) {
+    e.reason = "every channel is constant";
+    return e;
+  }
+  // The grid: the recording's own mean interval, or coarser when that is far finer than the
+  // fastest rhythm of the band needs (a 480 Hz capture).
+  const double fs = (s.samples - 1) / D;
+  const double rate = std::min(fs, o.points_per_fastest_period * o.band_high / kTwoPi);
+  const int n = std::clamp(static_cast<int>(std::floor(D * rate)) + 1, 4, 1 << 18);
+  const double h = D / n;
+  e.lag_step = h;
+  const int lag_lo = std::max(1, static_cast<int>(std::floor(kTwoPi / o.band_high / h)));
+  const int lag_band = static_cast<int>(std::ceil(kTwoPi / o.band_low / h));
+  const int lag_half = std::min(lag_band, n / 2);
+  const int lag_max = std::min(lag_band, static_cast<int>(std::floor(o.max_lag_fraction * n)));
+  if (lag_max < lag_lo + 1) {
+    std::ostringstream why;
+    why << "the recording lasts " << D << " s, too short to repeat even the fastest rhythm of the band ("
+        << o.band_high / kTwoPi << " Hz)";
+    e.reason = why.str();
+    return e;
+  }
+  const Eigen::MatrixXd g = detail::resample(s, norm, 0.0, D, n);
+  // Normalised, unbiased autocorrelation of every moving channel, lags 0 .. lag_max + 1.
+  const int lags = lag_max + 2;
+  std::vector<std::vector<double>> r(static_cast<size_t>(C));
+  Eigen::VectorXd motion = Eigen::VectorXd::Zero(C);
+  for (int c : active) motion[c] = norm.scale[c] * norm.scale[c];
+  motion /= motion.maxCoeff();
+  for (int c : active) {
+    const Eigen::VectorXd z = g.row(c).transpose().array() - g.row(c).mean();
+    const double var = z.squaredNorm() / n;
+    auto& rc = r[static_cast<size_t>(c)];
+    rc.assign(static_cast<size_t>(lags), 0.0);
+    if (!(var > 0.0)) continue;
+    for (int L = 0; L < lags && L < n; ++L)
+      rc[static_cast<size_t>(L)] = z.head(n - L).dot(z.tail(n - L)) / (n - L) / var;
+  }
+  // Each channel's own periodicity: its highest prominent peak over the lags that hold two
+  // periods (or, failing that, over all examined lags).
+  Eigen::VectorXd weight = Eigen::VectorXd::Zero(C);
+  for (int c : active) {
+    const auto& rc = r[static_cast<size_t>(c)];
+    std::vector<int> pk = prominent_peaks(rc, lag_lo, lag_half, o.min_prominence);
+    if (pk.empty()) pk = prominent_peaks(rc, lag_lo, lag_max, o.min_prominence);
+    double best = 0.0;
+    for (int i : pk) best = std::max(best, rc[static_cast<size_t>(i)]);
+    weight[c] = motion[c] * best * best;
+  }
+  if (!(weight.sum() > 0.0)) {
+    e.reason = "no joint's motion repeats itself within the band";
+    return e;
+  }
+  std::vector<double> comb(static_cast<size_t>(lags), 0.0);
+  for (int c : active)
+    for (int L = 0; L < lags; ++L) comb[static_cast<size_t>(L)] += weight[c] * r[static_cast<size_t>(c)][static_cast<size_t>(L)];
+  for (double& v : comb) v /= weight.sum();
+  e.acf = comb;
+  // The period: among the lags that hold two periods first; only when nothing repeats there,
+  // among longer lags (a rhythm too slow for the recording).
+  int chosen = -1;
+  for (int hi : {lag_half, lag_max}) {
+    const std::vector<int> pk = prominent_peaks(comb, lag_lo, hi, o.min_prominence);
+    double best = 0.0;
+    for (int i : pk) best = std::max(best, comb[static_cast<size_t>(i)]);
+    if (!(best > 0.0)) continue;
+    for (int i : pk)
+      if (comb[static_cast<size_t>(i)] >= o.near_highest * best) {
+        chosen = i;
+        break;
+      }
+    if (chosen >= 0) break;
+  }
+  if (chosen < 0) {
+    e.reason = "the motion does not repeat itself within the band";
+    return e;
+  }
+  const double lag = refine(comb, chosen);
+  e.found = true;
+  e.period = lag * h;
+  e.cycles = D / e.period;
+  e.strength = std::clamp(at_lag(comb, lag), -1.0, 1.0);
+  double repeated = 0.0, total = 0.0;
+  Eigen::VectorXd carry = Eigen::VectorXd::Zero(C);
+  for (int c : active) {
+    const double rp = std::clamp(at_lag(r[static_cast<size_t>(c)], lag), -1.0, 1.0);
+    e.channel_periodicity[static_cast<size_t>(c)] = rp;
+    repeated += motion[c] * std::max(0.0, rp);
+    total += motion[c];
+    carry[c] = motion[c] * std::max(0.0, rp) * std::max(0.0, rp);
+  }
+  e.share = total > 0.0 ? std::clamp(repeated / total, 0.0, 1.0) : 0.0;
+  if (carry.maxCoeff() > 0.0) carry /= carry.maxCoeff();
+  for (int c = 0; c < C; ++c) e.channel_weight[static_cast<size_t>(c)] = carry[c];
+  return e;
+}
+
+}  // namespace pcpg

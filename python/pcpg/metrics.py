@@ -1,0 +1,129 @@
+"""``pcpg.metrics``: measures of a demonstration shared by the learner, the loaders, the
+baselines and the benchmarks.
+
+:func:`estimate_period` is the period of a recording's rhythm read from the recording itself
+(its autocorrelation), computed by the C++ core (``pcpg/metrics.hpp``): the same estimate starts
+the first round of repeated suggestion learning, finds the rhythmic segment when a recording is
+loaded, and seeds the Fourier baseline.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import _core
+from .errors import LearningError
+
+__all__ = ["PeriodEstimate", "estimate_period"]
+
+
+@dataclass(frozen=True)
+class PeriodEstimate:
+    """What :func:`estimate_period` found.
+
+    Attributes
+    ----------
+    found : bool
+        A prominent peak of the combined autocorrelation lies in the band.
+    period : float or None
+        Seconds (None when not found).
+    strength : float
+        Combined autocorrelation at the period over the joints that carry it, in [-1, 1]
+        (1: the motion repeats exactly one period later).
+    share : float
+        Share of the motion (variance) that repeats at the period, in [0, 1].
+    cycles : float
+        Periods the recording holds (duration / period); below 2 the recording is too short.
+    duration : float
+        Seconds.
+    channel_periodicity : ndarray, shape (C,)
+        Each channel's own autocorrelation at the period (0 for a constant channel).
+    channel_weight : ndarray, shape (C,)
+        How much each channel carries the rhythm: share of the motion times its periodicity
+        squared, largest 1.
+    lags, acf : ndarray, shape (L,)
+        The combined autocorrelation against lag (s), for plots.
+    reason : str
+        Why nothing was found ("" when found).
+    """
+
+    found: bool
+    period: float | None
+    strength: float
+    share: float
+    cycles: float
+    duration: float
+    channel_periodicity: np.ndarray
+    channel_weight: np.ndarray
+    lags: np.ndarray
+    acf: np.ndarray
+    reason: str
+
+    @property
+    def frequency_hz(self) -> float | None:
+        return None if self.period is None else 1.0 / self.period
+
+    def carriers(self, names, threshold: float = 0.25) -> list[str]:
+        """Names of the channels whose weight is at least ``threshold``, strongest first."""
+        order = np.argsort(-self.channel_weight, kind="stable")
+        return [str(names[i]) for i in order if self.channel_weight[i] >= threshold]
+
+
+def estimate_period(time, signals, band=(0.2, 5.0)) -> PeriodEstimate:
+    """Period of the common rhythm of ``signals`` from their autocorrelation.
+
+    Every moving channel's normalised autocorrelation is weighted by its share of the motion
+    times the square of its own periodicity, so the joints that carry the rhythm decide it and a
+    joint that drifts or jumps does not veto it. The period is the first prominent peak of that
+    combination within ``band`` that reaches 85 % of the highest, refined by a parabola, looked
+    for first among lags that leave two periods in the recording. See ``pcpg/metrics.hpp``.
+
+    Parameters
+    ----------
+    time : array_like, shape (T,)
+        Sample times (s), strictly increasing.
+    signals : array_like, shape (T,) or (T, C)
+    band : (float, float)
+        Plausible band of the fundamental (Hz).
+
+    Returns
+    -------
+    PeriodEstimate
+
+    Raises
+    ------
+    LearningError
+        When the samples are invalid (sizes, non-finite values, times not increasing) or the
+        band is not 0 < low < high.
+    """
+    t = np.ascontiguousarray(time, dtype=float)
+    x = np.asarray(signals, dtype=float)
+    if x.ndim == 1:
+        x = x[:, None]
+    if t.ndim != 1 or x.ndim != 2 or x.shape[0] != t.shape[0]:
+        raise LearningError(f"time (shape {t.shape}) and signals (shape {x.shape}) do not match")
+    lo, hi = (float(b) for b in band)
+    if not (0 < lo < hi and np.isfinite(hi)):
+        raise LearningError(f"band must satisfy 0 < low < high (Hz), got {band}")
+    options = _core.PeriodOptions()
+    options.band_low = 2 * np.pi * lo
+    options.band_high = 2 * np.pi * hi
+    e = _core.estimate_period(t, np.ascontiguousarray(x), options)
+    if not e.found and e.reason and not e.duration and t.size > 1:
+        raise LearningError(e.reason)
+    acf = np.asarray(e.acf, dtype=float)
+    return PeriodEstimate(
+        found=bool(e.found),
+        period=float(e.period) if e.found else None,
+        strength=float(e.strength),
+        share=float(e.share),
+        cycles=float(e.cycles),
+        duration=float(e.duration),
+        channel_periodicity=np.asarray(e.channel_periodicity, dtype=float),
+        channel_weight=np.asarray(e.channel_weight, dtype=float),
+        lags=np.arange(acf.size) * float(e.lag_step),
+        acf=acf,
+        reason=str(e.reason),
+    )
