@@ -9,7 +9,7 @@ import pytest
 
 from pcpg import nao
 from pcpg.builtin_demo import default_demonstration, synthesize_drumming, write_default_recording
-from pcpg.cleaning import detect_rhythmic_segment, estimate_period, fill_gaps, longest_run, lowpass, uniform_grid
+from pcpg.cleaning import detect_rhythmic_segment, fill_gaps, longest_run, lowpass, uniform_grid
 from pcpg.demonstration import Demonstration
 from pcpg.errors import DemonstrationError
 
@@ -88,16 +88,6 @@ def test_lowpass_is_zero_phase():
     assert np.abs(y[inner, 0] - slow[inner]).max() < 0.02  # no lag, fast part gone
     same, used = lowpass(slow[:, None], rate, 49.0)  # at Nyquist: not applied
     assert used is None and np.array_equal(same[:, 0], slow)
-
-
-def test_estimate_period_finds_the_fundamental_not_a_multiple():
-    rate = 50.0
-    t = np.arange(2000) / rate
-    # 2w and 3w only: no energy at w, yet the period is 1/w
-    w = 2 * np.pi * 0.8
-    x = np.sin(2 * w * t) + np.sin(3 * w * t + 0.4)
-    period, strength = estimate_period(x[:, None], rate)
-    assert period == pytest.approx(1 / 0.8, rel=0.02) and strength > 0.9
 
 
 def test_rhythmic_segment_cuts_raise_and_lower_only():

@@ -42,6 +42,18 @@ double at_lag(const std::vector<double>& a, double lag) {
   return (1.0 - f) * a[static_cast<size_t>(i)] + f * a[static_cast<size_t>(i + 1)];
 }
 
+/// How clearly a repeats at lag (grid steps): its value there (clamped to [0, 1]) times its rise
+/// above the lowest value at shorter lags (clamped to [0, 1]). A slow drift or a random walk
+/// decays monotonically, so its autocorrelation is high at short lags without any rise; a rhythm
+/// dips between 0 and its period (to -1 for a sine) and rises again.
+double repeat_quality(const std::vector<double>& a, double lag) {
+  const int top = std::min(static_cast<int>(std::floor(lag)), static_cast<int>(a.size()) - 1);
+  double low = a[0];
+  for (int i = 1; i <= top; ++i) low = std::min(low, a[static_cast<size_t>(i)]);
+  const double v = at_lag(a, lag);
+  return std::clamp(v, 0.0, 1.0) * std::clamp(v - low, 0.0, 1.0);
+}
+
 }  // namespace
 
 PeriodEstimate estimate_period(const SignalView& s, const PeriodOptions& o) {
@@ -113,7 +125,7 @@ PeriodEstimate estimate_period(const SignalView& s, const PeriodOptions& o) {
     std::vector<int> pk = prominent_peaks(rc, lag_lo, lag_half, o.min_prominence);
     if (pk.empty()) pk = prominent_peaks(rc, lag_lo, lag_max, o.min_prominence);
     double best = 0.0;
-    for (int i : pk) best = std::max(best, rc[static_cast<size_t>(i)]);
+    for (int i : pk) best = std::max(best, repeat_quality(rc, i));
     weight[c] = motion[c] * best * best;
   }
   if (!(weight.sum() > 0.0)) {
@@ -152,11 +164,12 @@ PeriodEstimate estimate_period(const SignalView& s, const PeriodOptions& o) {
   double repeated = 0.0, total = 0.0;
   Eigen::VectorXd carry = Eigen::VectorXd::Zero(C);
   for (int c : active) {
-    const double rp = std::clamp(at_lag(r[static_cast<size_t>(c)], lag), -1.0, 1.0);
-    e.channel_periodicity[static_cast<size_t>(c)] = rp;
-    repeated += motion[c] * std::max(0.0, rp);
+    const auto& rc = r[static_cast<size_t>(c)];
+    e.channel_periodicity[static_cast<size_t>(c)] = std::clamp(at_lag(rc, lag), -1.0, 1.0);
+    const double q = repeat_quality(rc, lag);
+    repeated += motion[c] * q;
     total += motion[c];
-    carry[c] = motion[c] * std::max(0.0, rp) * std::max(0.0, rp);
+    carry[c] = motion[c] * q * q;
   }
   e.share = total > 0.0 ? std::clamp(repeated / total, 0.0, 1.0) : 0.0;
   if (carry.maxCoeff() > 0.0) carry /= carry.maxCoeff();

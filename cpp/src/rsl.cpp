@@ -403,15 +403,29 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
   std::vector<std::vector<Suggestion>> suggest(static_cast<size_t>(C));
   const double ceiling0 = o.harmonic_ceiling > 0.0 ? o.harmonic_ceiling : std::min(12.0 * w_estimate, nyquist_quarter);
   const int harmonics0 = std::clamp(static_cast<int>(std::floor(ceiling0 / w_estimate * 1.0001)), 1, o.initial_oscillators);
-  // Below the estimate, its half and third: an autocorrelation peak at a harmonic's period can
-  // outgrow the one at the true period when the tempo drifts (the harmonics decorrelate first),
-  // and an oscillator there lets round 0 find the true fundamental; where nothing is, it keeps no
-  // amplitude and is pruned.
+  // Below the estimate, its half or third where the recording repeats better at twice or three
+  // times the estimated period: when the tempo drifts, the harmonics decorrelate first, and the
+  // autocorrelation's first near-highest peak can be a harmonic's period. An oscillator there lets
+  // round 0 find the true fundamental. Round 0 takes no fundamental slower than that.
+  double slowest0 = w_estimate;
+  {
+    const auto comb_at = [&](double period) {
+      const double lag = period / estimate.lag_step;
+      const int i = static_cast<int>(std::floor(lag));
+      if (i + 1 >= static_cast<int>(estimate.acf.size())) return -2.0;
+      return estimate.acf[static_cast<size_t>(i)] +
+             (lag - i) * (estimate.acf[static_cast<size_t>(i + 1)] - estimate.acf[static_cast<size_t>(i)]);
+    };
+    const double at_estimate = comb_at(estimate.period);
+    for (int d = 2; d <= 3; ++d)
+      if (w_estimate / d >= o.band_low && D >= 2.0 * d * estimate.period && comb_at(d * estimate.period) > at_estimate)
+        slowest0 = w_estimate / d;
+  }
   for (int c : active) {
     auto& list = suggest[static_cast<size_t>(c)];
     for (int k = 1; k <= harmonics0; ++k) list.push_back({k * w_estimate, 0.0, jitter(rng), k});
     for (int d = 2; d <= 3; ++d)
-      if (w_estimate / d >= o.band_low) list.push_back({w_estimate / d, 0.0, jitter(rng), 0});
+      if (w_estimate / d >= slowest0 * (1.0 - 1e-9)) list.push_back({w_estimate / d, 0.0, jitter(rng), 0});
   }
   // Reference channel: given, or the channel that carries the rhythm most.
   int ref_channel = o.reference_channel;
@@ -632,7 +646,8 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
     const double ceiling_guess = o.harmonic_ceiling > 0.0 ? o.harmonic_ceiling : nyquist_quarter;
     // A rhythm must repeat at least twice in the recording; below that, multiples of the loop's
     // own frequency 1/D (which replaying the recording creates) would pass for a fundamental.
-    const double lowest = std::max(o.band_low, 2.0 * kTwoPi / D);
+    double lowest = std::max(o.band_low, 2.0 * kTwoPi / D);
+    if (round == 0) lowest = std::max(lowest, slowest0 * (1.0 - 0.25));
     double wf = lowest < o.band_high
                     ? find_fundamental(peaks, weight, lowest, o.band_high, ceiling_guess, o.integer_tolerance)
                     : 0.0;

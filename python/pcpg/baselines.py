@@ -227,23 +227,6 @@ def _stitch(histories, channels) -> LearnHistory:
 # ---------------------------------------------------------------------------------------------
 # Least-squares Fourier fit
 # ---------------------------------------------------------------------------------------------
-def _uniform(t, x):
-    dt = float(np.median(np.diff(t)))
-    grid = np.arange(t[0], t[-1] + 0.5 * dt, dt)
-    return dt, np.stack([np.interp(grid, t, x[:, c]) for c in range(x.shape[1])], axis=1)
-
-
-def _autocorrelation(x):
-    """Variance-weighted mean autocorrelation of the columns, lags 0..T-1 (unbiased)."""
-    n = x.shape[0]
-    z = x - x.mean(axis=0)
-    size = 1 << int(np.ceil(np.log2(2 * n)))
-    spec = np.fft.rfft(z, size, axis=0)
-    acov = np.fft.irfft(np.abs(spec) ** 2, size, axis=0)[:n].sum(axis=1)
-    acov /= (n - np.arange(n))
-    return acov / acov[0] if acov[0] > 0 else acov
-
-
 def _design(t, w, harmonics):
     k = np.arange(1, harmonics + 1)
     arg = np.outer(t, k * w)
@@ -268,13 +251,12 @@ def _harmonics_for(w, rate, harmonics):
 
 
 def estimate_period(time, signals, band=DEFAULT_BAND_HZ, *, harmonics: int = 10, min_periodicity: float = 0.3):
-    """Period (s) of a recording: autocorrelation peak, refined by least squares.
+    """Period (s) of a recording: the project's autocorrelation estimate, refined by least squares.
 
-    The first autocorrelation peak within ``band`` that reaches 85 % of the highest (so a signal
-    without energy at its fundamental still gets its true period, not that of a harmonic, and a
-    multiple of the period is not taken) is refined by parabolic interpolation, then by the
-    frequency that minimises the residual of a least-squares Fourier fit of ``harmonics``
-    harmonics (a grid over +-3 %, then a bounded scalar search).
+    The estimate is :func:`pcpg.metrics.estimate_period` (the same one that starts repeated
+    suggestion learning); it is refined by the frequency that minimises the residual of a
+    least-squares Fourier fit of ``harmonics`` harmonics (a grid over +-3 %, then a bounded scalar
+    search), the channels weighted by how much they carry the rhythm.
 
     Parameters
     ----------
@@ -288,16 +270,18 @@ def estimate_period(time, signals, band=DEFAULT_BAND_HZ, *, harmonics: int = 10,
     period : float
         Seconds.
     periodicity : float
-        Height of the chosen autocorrelation peak (1: perfectly periodic).
+        Strength of the estimate (combined autocorrelation at the period; 1: perfectly periodic).
 
     Raises
     ------
     NoRhythmError
-        When no peak reaches ``min_periodicity``.
+        When nothing repeats, or the repetition is weaker than ``min_periodicity``.
     LearningError
-        When the recording is shorter than two periods of the band's lowest frequency it can hold.
+        When the recording holds fewer than two periods of its strongest repetition.
     """
     from scipy.optimize import minimize_scalar
+
+    from .metrics import estimate_period as _estimate
 
     t = np.asarray(time, dtype=float)
     x = np.asarray(signals, dtype=float)
@@ -307,31 +291,20 @@ def estimate_period(time, signals, band=DEFAULT_BAND_HZ, *, harmonics: int = 10,
     if not keep.any():
         raise NoRhythmError("no periodic component found: every channel is constant")
     x = x[:, keep]
-    x = (x - x.mean(axis=0)) / x.std(axis=0)
-    dt, u = _uniform(t, x)
-    acf = _autocorrelation(u)
-    lo_hz, hi_hz = (float(b) for b in band)
-    duration = t[-1] - t[0]
-    lag_lo = max(1, int(math.floor(1.0 / hi_hz / dt)))
-    lag_hi = min(int(math.ceil(1.0 / lo_hz / dt)), int(duration / 2 / dt))
-    if lag_hi <= lag_lo + 1:
-        raise LearningError(f"the recording ({duration:.2f} s) is too short: at least two periods are needed")
-    seg = acf[lag_lo - 1:lag_hi + 2]
-    inner = np.arange(1, seg.size - 1)
-    peaks = inner[(seg[inner] > seg[inner - 1]) & (seg[inner] >= seg[inner + 1])]
-    if peaks.size == 0:
-        raise NoRhythmError("no periodic component found: the autocorrelation has no peak in the band")
-    heights = seg[peaks]
-    best = heights.max()
-    if best < min_periodicity:
-        raise NoRhythmError(f"no periodic component found: the highest autocorrelation peak is {best:.2f} "
-                            f"(< {min_periodicity})")
-    p = peaks[np.flatnonzero(heights >= 0.85 * best)[0]]
-    y0, y1, y2 = seg[p - 1], seg[p], seg[p + 1]
-    denom = y0 - 2 * y1 + y2
-    shift = 0.5 * (y0 - y2) / denom if denom < 0 else 0.0
-    lag = (lag_lo - 1 + p + float(np.clip(shift, -0.5, 0.5))) * dt
-    periodicity = float(y1)
+    estimate = _estimate(t, x, band)
+    if not estimate.found:
+        raise NoRhythmError(f"no periodic component found: {estimate.reason}")
+    if estimate.cycles < 2:
+        raise LearningError(f"the recording ({estimate.duration:.2f} s) holds only {np.floor(estimate.cycles * 100) / 100:.2f} "
+                            f"periods of its strongest repetition ({estimate.period:.3g} s); at least two are needed")
+    if estimate.strength < min_periodicity:
+        raise NoRhythmError(f"no periodic component found: the strongest repetition ({estimate.period:.3g} s) "
+                            f"resembles itself one period later by only {100 * max(0.0, estimate.strength):.0f} % "
+                            f"(< {100 * min_periodicity:.0f} %)")
+    x = (x - x.mean(axis=0)) / x.std(axis=0) * np.sqrt(estimate.channel_weight)
+    dt = float(np.median(np.diff(t)))
+    lag = estimate.period
+    periodicity = float(estimate.strength)
 
     w0 = 2 * np.pi / lag
     rate = 1.0 / dt

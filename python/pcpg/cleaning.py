@@ -25,13 +25,14 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 from scipy import signal
 
+from . import metrics
+
 __all__ = [
     "CleaningReport",
     "uniform_grid",
     "fill_gaps",
     "longest_run",
     "lowpass",
-    "estimate_period",
     "detect_rhythmic_segment",
 ]
 
@@ -194,43 +195,6 @@ def _moving_mean(x: np.ndarray, n: int) -> np.ndarray:
     return (c[n:] - c[:-n]) / n
 
 
-def estimate_period(values: np.ndarray, rate: float, band: tuple[float, float] = (0.2, 5.0)) -> tuple[float | None, float]:
-    """Period (s) of the common rhythm of the channels ``values`` (T, C) from their autocorrelation.
-
-    Returns ``(period, strength)``, strength being the normalised autocorrelation at that lag
-    (1 for a perfect repeat); period is None when no peak lies in ``band`` (Hz).
-    """
-    x = np.asarray(values, dtype=float)
-    x = x - x.mean(axis=0)
-    T = x.shape[0]
-    lag_min = max(2, int(np.floor(rate / band[1])))
-    lag_max = min(int(np.ceil(rate / band[0])), T // 2)
-    if lag_max <= lag_min + 1:
-        return None, 0.0
-    nfft = 1 << int(np.ceil(np.log2(2 * T)))
-    spec = np.fft.rfft(x, nfft, axis=0)
-    acf = np.fft.irfft(np.abs(spec) ** 2, nfft, axis=0)[:T].sum(axis=1)
-    if acf[0] <= 0:
-        return None, 0.0
-    acf = acf / acf[0] * T / (T - np.arange(T))  # unbiased
-    seg = acf[lag_min : lag_max + 1]
-    peaks = [i for i in range(1, seg.size - 1) if seg[i] >= seg[i - 1] and seg[i] >= seg[i + 1]]
-    if not peaks:
-        return None, 0.0
-    best = max(seg[i] for i in peaks)
-    if best <= 0:
-        return None, float(best)
-    k = next(i for i in peaks if seg[i] >= 0.85 * best)  # the first of the near-highest: the period, not 2x
-    lag = k + lag_min
-    # parabolic refinement
-    if 0 < k < seg.size - 1:
-        a, b, c = seg[k - 1], seg[k], seg[k + 1]
-        den = a - 2 * b + c
-        off = 0.5 * (a - c) / den if den != 0 else 0.0
-        lag = lag + float(np.clip(off, -0.5, 0.5))
-    return lag / rate, float(seg[k])
-
-
 def detect_rhythmic_segment(
     values: np.ndarray,
     rate: float,
@@ -241,18 +205,24 @@ def detect_rhythmic_segment(
     min_strength: float = 0.3,
     min_cycles: float = 4.0,
     min_energy: float = 0.3,
+    min_motion: float = np.radians(3.0),
 ) -> dict:
     """Find the rhythmic part of ``values`` (T, C) and the raise/lower transitions at its ends.
 
-    The period P comes from the middle half of the recording (:func:`estimate_period`). The
-    periodicity error ``e(t) = sum_c (x_c(t) - x_c(t + P))^2 / (2 sum_c var_c)`` (variances of the
-    middle half) is ~0 in a steady rhythm, ~1 for unrelated motion and larger for a transition that
-    shifts the posture. The kept segment starts at the first t whose mean e over the next period is
+    The period P comes from the middle half of the recording (:func:`pcpg.metrics.estimate_period`),
+    which also tells how much each joint carries the rhythm (its weight ``a_c``: share of the motion
+    times periodicity squared). The periodicity error
+    ``e(t) = sum_c a_c (x_c(t) - x_c(t + P))^2 / var_c / (2 sum_c a_c)`` (variances of the middle
+    half) is ~0 in a steady rhythm, ~1 for unrelated motion and larger for a transition that shifts
+    the posture; a joint that moves without the rhythm does not enter it. The kept segment starts at the first t whose mean e over the next period is
     below ``threshold`` (and where the motion variance over a period, before and after t, is at
 least ``min_energy`` of the middle half's: a still pose repeats itself too) and ends one period
 after the last such t; each end is cut by at most
     ``max_trim`` of the recording. Nothing is cut when the rhythm is weak (autocorrelation below
-    ``min_strength``) or shorter than ``min_cycles`` periods.
+    ``min_strength``), shorter than ``min_cycles`` periods, or when no channel of the middle half
+    moves more than ``min_motion`` RMS (in the values' units; the loader passes joint angles in
+    radians, and 3 degrees is about what a depth camera's noise gives a still arm): a still pose
+    between a raise and a lower is no rhythm, however well it repeats.
 
     Returns a dict with ``start``, ``stop`` (sample indices, stop exclusive), ``period`` (s or None),
     ``strength``, ``reason``.
@@ -267,15 +237,22 @@ after the last such t; each end is cut by at most
     keep = var > 1e-8
     if not keep.any():
         return {**full, "reason": "no motion"}
+    if np.sqrt(var.max()) < min_motion:
+        return {**full, "reason": "the middle of the recording barely moves; nothing cut"}
     x, mid, var = x[:, keep], mid[:, keep], var[keep]
-    period, strength = estimate_period(mid, rate, band)
+    estimate = metrics.estimate_period(np.arange(mid.shape[0]) / rate, mid, band)
+    strength = estimate.strength if estimate.found else 0.0
     full["strength"] = strength
+    period = estimate.period if estimate.found and estimate.cycles >= 2 else None
     if period is None or strength < min_strength:
         return {**full, "period": period, "reason": "no clear period; nothing cut"}
     full["period"] = period
     P = int(round(period * rate))
     if T < min_cycles * P or P < 2:
         return {**full, "reason": f"fewer than {min_cycles:g} periods; nothing cut"}
+    a = estimate.channel_weight / var  # weight per unit variance: the joints that carry the rhythm
+    x = x * np.sqrt(a)
+    var = var * a
     e = np.sum((x[:-P] - x[P:]) ** 2, axis=1) / (2.0 * var.sum())
     m = _moving_mean(e, P)  # m[i]: mean of e over [i, i+P)
     # motion energy over one period, relative to the middle: a still pose repeats itself too

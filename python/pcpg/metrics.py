@@ -5,6 +5,10 @@ baselines and the benchmarks.
 (its autocorrelation), computed by the C++ core (``pcpg/metrics.hpp``): the same estimate starts
 the first round of repeated suggestion learning, finds the rhythmic segment when a recording is
 loaded, and seeds the Fourier baseline.
+
+:func:`waveform_error` is how well a learned Pattern reproduces one cycle of a recording
+(DESIGN.md, "Measuring how well a pattern was learned"); the real-recording benchmark judges
+every method by it.
 """
 
 from __future__ import annotations
@@ -16,7 +20,7 @@ import numpy as np
 from . import _core
 from .errors import LearningError
 
-__all__ = ["PeriodEstimate", "estimate_period"]
+__all__ = ["PeriodEstimate", "estimate_period", "waveform_error"]
 
 
 @dataclass(frozen=True)
@@ -127,3 +131,72 @@ def estimate_period(time, signals, band=(0.2, 5.0)) -> PeriodEstimate:
         acf=acf,
         reason=str(e.reason),
     )
+
+
+def waveform_error(pattern, time, signals, *, bins: int = 128) -> float:
+    """Waveform error of a Pattern against a recording, over one cycle.
+
+    The recording's whole periods (the last ``floor(duration / pattern.period)`` of them) are
+    folded at the pattern's period and averaged into one reference cycle on a grid of ``bins``
+    phases; the pattern's cycle is compared with it at the best circular shift (one shift for all
+    channels, so their relative phases count). The result is the RMS difference over the RMS
+    deviation of the reference cycle, summed over channels (so each joint counts by how much it
+    moves, in the signals' own units); constant channels are left out. A frequency error does not
+    enter it except through the fold: a wrong period smears the reference.
+
+    Parameters
+    ----------
+    pattern : Pattern
+        Its channels are the columns of ``signals``, in order.
+    time : array_like, shape (T,)
+    signals : array_like, shape (T,) or (T, C)
+
+    Returns
+    -------
+    float
+        0 for a perfect cycle; about 1 for a cycle unrelated to the recording.
+    """
+    t = np.asarray(time, dtype=float)
+    x = np.asarray(signals, dtype=float)
+    if x.ndim == 1:
+        x = x[:, None]
+    if x.shape[1] != len(pattern.channel_names):
+        raise LearningError(f"the pattern has {len(pattern.channel_names)} channels, the signals {x.shape[1]}")
+    T = float(pattern.period)
+    cycles = int(np.floor((t[-1] - t[0]) / T + 1e-9))
+    if cycles < 1:
+        raise LearningError(f"the recording ({t[-1] - t[0]:.3g} s) is shorter than one period ({T:.3g} s)")
+    u = (np.arange(bins) + 0.5) / bins
+    start = t[-1] - cycles * T
+    when = start + (np.arange(cycles)[:, None] + u[None, :]) * T  # (cycles, bins)
+    ref = np.stack([np.interp(when, t, x[:, c]).mean(axis=0) for c in range(x.shape[1])], axis=1)  # (bins, C)
+    dev = ref - ref.mean(axis=0)
+    var = np.mean(dev**2, axis=0)
+    moving = var > 1e-12 * max(1.0, float(np.max(np.abs(ref))) ** 2)
+    if not moving.any():
+        return 0.0
+    ref, var = ref[:, moving], var[moving]
+
+    def cost(shift):
+        cyc = pattern.evaluate(2 * np.pi * u + shift)[:, moving]
+        return float(np.sum(np.mean((cyc - ref) ** 2, axis=0)))
+
+    grid = 2 * np.pi * np.arange(4 * bins) / (4 * bins)
+    costs = np.array([cost(s) for s in grid])
+    i = int(np.argmin(costs))
+    # golden-section refinement between the neighbours of the best grid shift
+    a, b = grid[i] - (grid[1] - grid[0]), grid[i] + (grid[1] - grid[0])
+    g = (np.sqrt(5) - 1) / 2
+    c, d = b - g * (b - a), a + g * (b - a)
+    fc, fd = cost(c), cost(d)
+    for _ in range(40):
+        if fc < fd:
+            b, d, fd = d, c, fc
+            c = b - g * (b - a)
+            fc = cost(c)
+        else:
+            a, c, fc = c, d, fd
+            d = a + g * (b - a)
+            fd = cost(d)
+    best = min(costs[i], fc, fd)
+    return float(np.sqrt(best / np.sum(var)))

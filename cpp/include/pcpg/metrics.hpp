@@ -1,12 +1,17 @@
 // Measures of a demonstration that the learner, the baselines, the loaders and the benchmarks
 // share: the period of its rhythm, read from the recording itself.
 //
+// How clearly a channel repeats at a lag L (its "repeat quality") is its autocorrelation r(L),
+// clamped to [0, 1], times the rise of r from its lowest value at shorter lags up to L, clamped to
+// [0, 1]: a rhythm dips between 0 and its period and rises again (from -1 to 1 for a sine), while
+// a slow drift or a random walk, smooth enough to correlate highly at any short lag, never rises.
+//
 // The period comes from the autocorrelation of the recording on a uniform grid, not from the
 // spectrum of the recording replayed as a loop: a loop of length D has spectral lines at
 // multiples of 1/D that a short recording's rhythm cannot outweigh, and an oscillator started
 // from the band locks onto them (DESIGN.md, "Real recordings"). Every moving channel contributes
 // its own normalised autocorrelation r_c(L), weighted by its share of the motion times the square
-// of its own periodicity (its highest autocorrelation peak in the band): a joint that carries the
+// of its own periodicity (the best repeat quality of its peaks in the band): a joint that carries the
 // rhythm votes, a joint that only drifts or jumps does not veto it, and a joint that barely moves
 // cannot outvote the ones that do. The period is the first peak of the combined autocorrelation
 // that reaches `near_highest` of the highest one (a multiple of the period repeats as well as the
@@ -45,12 +50,14 @@ struct PeriodEstimate {
   bool found = false;
   double period = 0.0;    ///< s
   double strength = 0.0;  ///< combined autocorrelation at the period, in [-1, 1]: 1 repeats exactly
-  double share = 0.0;     ///< share of the motion (variance) that repeats at the period, in [0, 1]
+  /// Share of the motion that repeats at the period, in [0, 1]: the channels' repeat qualities at
+  /// the period, weighted by their variance.
+  double share = 0.0;
   double cycles = 0.0;    ///< periods the recording holds (duration / period)
   double duration = 0.0;  ///< s
   /// Per channel: its own autocorrelation at the period (0 for a constant channel).
   std::vector<double> channel_periodicity;
-  /// Per channel: share of the motion times its periodicity squared (clamped at 0), largest = 1;
+  /// Per channel: share of the motion times its repeat quality at the period squared, largest = 1;
   /// how much the channel carries the rhythm (0 for constant channels or without a period).
   std::vector<double> channel_weight;
   /// The combined autocorrelation on the grid: lag_step s apart from lag 0.

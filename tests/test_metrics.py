@@ -1,0 +1,100 @@
+"""pcpg.metrics.estimate_period: the recording's own period, which starts repeated suggestion
+learning, finds the rhythmic segment and seeds the Fourier baseline."""
+
+import numpy as np
+import pytest
+
+import pcpg
+from pcpg.metrics import estimate_period
+
+
+def _t(duration, rate=50.0):
+    return np.arange(int(duration * rate)) / rate
+
+
+def test_missing_fundamental_gives_the_true_period_not_a_harmonic():
+    t = _t(40.0)
+    w = 2 * np.pi * 0.8
+    x = np.sin(2 * w * t) + np.sin(3 * w * t + 0.4)  # no energy at w, yet the period is 1/w
+    e = estimate_period(t, x)
+    assert e.found and e.period == pytest.approx(1 / 0.8, rel=0.01)
+    assert e.strength > 0.9 and e.share > 0.9 and e.cycles == pytest.approx(40 * 0.8, rel=0.02)
+
+
+def test_a_multiple_of_the_period_is_not_taken():
+    t = _t(20.0)
+    x = np.sin(2 * np.pi * 1.3 * t) + 0.5 * np.sin(2 * np.pi * 2.6 * t + 1.0)
+    e = estimate_period(t, x)
+    assert e.period == pytest.approx(1 / 1.3, rel=0.01)
+
+
+def test_joints_without_the_rhythm_do_not_veto_it():
+    # Two of ten joints carry a 0.9 Hz wave; the other eight move more, at random (a slow random walk
+    # and white noise): the period is the wave's, the weights say who carries it.
+    rng = np.random.default_rng(4)
+    t = _t(12.0, 30.0)
+    x = 0.05 * rng.normal(size=(t.size, 10)) + np.cumsum(rng.normal(size=(t.size, 10)), axis=0) * 0.05
+    x[:, 2] += 0.4 * np.sin(2 * np.pi * 0.9 * t)
+    x[:, 7] += 0.3 * np.sin(2 * np.pi * 0.9 * t + 2.0) + 0.1 * np.sin(2 * np.pi * 1.8 * t)
+    e = estimate_period(t, x)
+    assert e.found and e.period == pytest.approx(1 / 0.9, rel=0.03)
+    assert set(e.carriers([f"j{c}" for c in range(10)], threshold=0.25)) <= {"j2", "j7"}
+    assert np.argmax(e.channel_weight) in (2, 7)
+    assert 0.0 <= e.share <= 1.0 and -1.0 <= e.strength <= 1.0
+
+
+def test_a_short_recording_reports_how_many_periods_it_holds():
+    # 1.6 periods of a 1 Hz wave: no repetition within half the recording, so the estimate looks
+    # further and says the rhythm is there but held fewer than two times.
+    t = _t(1.6)
+    e = estimate_period(t, np.sin(2 * np.pi * 1.0 * t))
+    assert e.found and e.period == pytest.approx(1.0, rel=0.05) and e.cycles < 2
+
+
+@pytest.mark.parametrize("kind", ["constant", "ramp", "noise", "smooth noise"])
+def test_no_rhythm_is_not_found_or_is_weak(kind):
+    rng = np.random.default_rng(1)
+    t = _t(20.0, 30.0)
+    x = {"constant": np.full(t.size, 0.3), "ramp": 0.1 * t, "noise": rng.normal(size=t.size),
+         "smooth noise": np.convolve(rng.normal(size=t.size + 29), np.ones(30) / 30, mode="valid")}[kind]
+    e = estimate_period(t, x)
+    assert not e.found or e.strength < 0.25 or e.share < 0.05, (e.period, e.strength, e.share)
+    if not e.found:
+        assert e.reason
+
+
+def test_a_slow_smooth_motion_is_not_a_repetition():
+    # Half a slow sine: the autocorrelation decays slowly with no prominent peak.
+    t = _t(4.0, 30.0)
+    e = estimate_period(t, np.sin(2 * np.pi * 0.1 * t))
+    assert not e.found or e.cycles < 2
+
+
+def test_irregular_sampling_and_a_fast_capture_give_the_same_period():
+    rng = np.random.default_rng(2)
+    t = np.sort(rng.uniform(0, 10, 3000))
+    x = np.sin(2 * np.pi * 1.1 * t) + 0.3 * np.sin(2 * np.pi * 3.3 * t)
+    fast = _t(10.0, 480.0)
+    a = estimate_period(t, x)
+    b = estimate_period(fast, np.sin(2 * np.pi * 1.1 * fast) + 0.3 * np.sin(2 * np.pi * 3.3 * fast))
+    assert a.period == pytest.approx(1 / 1.1, rel=0.01) and b.period == pytest.approx(1 / 1.1, rel=0.01)
+
+
+def test_bad_input_is_an_error_that_says_what():
+    with pytest.raises(pcpg.LearningError, match="band"):
+        estimate_period(_t(5.0), np.zeros(250), band=(2.0, 1.0))
+    with pytest.raises(pcpg.LearningError, match="non-finite|finite"):
+        estimate_period(_t(5.0), np.full(250, np.nan))
+    with pytest.raises(pcpg.LearningError, match="match"):
+        estimate_period(_t(5.0), np.zeros(10))
+
+
+def test_the_learner_starts_from_the_estimate_and_logs_it():
+    t = _t(20.0, 30.0)
+    x = np.column_stack([np.sin(2 * np.pi * 0.7 * t), 0.2 * np.cos(2 * np.pi * 1.4 * t)])
+    result = pcpg.learn(t, x)
+    est = result.pattern.provenance["estimate"]
+    assert est["period"] == pytest.approx(1 / 0.7, rel=0.02)
+    first = result.rounds[0]["start_frequencies"][0]
+    assert min(abs(np.array(first) / (2 * np.pi * 0.7) - 1)) < 0.02  # an oscillator at the estimate
+    assert result.pattern.frequency_hz == pytest.approx(0.7, rel=0.002)
