@@ -260,6 +260,7 @@ PYBIND11_MODULE(_core, m) {
       .def_readwrite("min_periodicity", &pcpg::RslOptions::min_periodicity)
       .def_readwrite("min_strength", &pcpg::RslOptions::min_strength)
       .def_readwrite("min_share", &pcpg::RslOptions::min_share)
+      .def_readwrite("loop_snap", &pcpg::RslOptions::loop_snap)
       .def_readwrite("reference_channel", &pcpg::RslOptions::reference_channel)
       .def_readwrite("seed", &pcpg::RslOptions::seed)
       .def_readwrite("record_interval", &pcpg::RslOptions::record_interval);

@@ -238,9 +238,16 @@ void splice_loop(const SignalView& s, const Normalization& norm, double period, 
   *loop_length = std::max(1, periods) * period;
   for (int n_p = std::max(2, periods); n_p >= std::max(2, periods - 1); --n_p) {
     for (int li = static_cast<int>(std::floor(n_p * period * 0.97 / h)); li <= static_cast<int>(std::ceil(n_p * period * 1.03 / h)); ++li) {
+      // The seam decides the length only where it clearly prefers one: on a noisy recording
+      // every length has about the same seam, and the window's edge, 3 % off, would win by
+      // chance and set the period the oscillators learn (the loop's, not the signal's). A
+      // length 1 % off n T costs twice its seam; on a clean signal the true length's seam is
+      // near zero and wins regardless.
+      const double off = (li * h / (n_p * period) - 1.0) / 0.01;
+      const double prior = 1.0 + off * off;
       for (int si = 0; si + li + quarter < ng; si += std::max(1, quarter / 4)) {
         // Prefer longer windows slightly: they hold more of the demonstration.
-        const double seam = seam_of(si, li) * (1.0 + 0.02 * (periods - n_p));
+        const double seam = seam_of(si, li) * (1.0 + 0.02 * (periods - n_p)) * prior;
         if (seam < best) {
           best = seam;
           best_si = si;
@@ -651,6 +658,16 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
     double wf = lowest < o.band_high
                     ? find_fundamental(peaks, weight, lowest, o.band_high, ceiling_guess, o.integer_tolerance)
                     : 0.0;
+    // The replayed loop is periodic: every frequency the oscillators can lock to is a multiple of
+    // 2 pi / loop_length, and a fundamental that fits the loop n times is n 2 pi / loop_length.
+    // The oscillators' reading at the end of the round is the local tempo there (a person's
+    // tempo drifts within the loop); the loop's mean is the one the pattern wants, and the one
+    // the next splice must start from, or each round's loop shortens or lengthens by the drift.
+    if (wf > 0.0) {
+      const double in_loop = loop_length * wf / kTwoPi;
+      const double whole = std::round(in_loop);
+      if (whole >= 1.0 && std::abs(in_loop - whole) <= o.loop_snap) wf = whole * kTwoPi / loop_length;
+    }
     rec.fundamental = wf;
     rec.frequencies.assign(static_cast<size_t>(C), {});
     rec.amplitudes.assign(static_cast<size_t>(C), {});

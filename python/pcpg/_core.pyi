@@ -9,7 +9,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['AdaptiveFourier', 'History', 'Integrator', 'Learner', 'LearningGains', 'PATTERN_FORMAT_VERSION', 'Pattern', 'PatternGenerator', 'Result', 'RslOptions', 'RslRound', 'compute_normalization', 'learn_rsl', 'make_afs_pattern', 'make_pattern']
+__all__: list[str] = ['AdaptiveFourier', 'History', 'Integrator', 'Learner', 'LearningGains', 'PATTERN_FORMAT_VERSION', 'Pattern', 'PatternGenerator', 'PeriodEstimate', 'PeriodOptions', 'Result', 'RslOptions', 'RslRound', 'compute_normalization', 'estimate_period', 'learn_rsl', 'make_afs_pattern', 'make_pattern']
 class Result:
     """
     Members:
@@ -279,6 +279,79 @@ class Pattern:
     @property
     def provenance(self) -> str:
         ...
+class PeriodEstimate:
+    @property
+    def acf(self) -> list[float]:
+        ...
+    @property
+    def channel_periodicity(self) -> list[float]:
+        ...
+    @property
+    def channel_weight(self) -> list[float]:
+        ...
+    @property
+    def cycles(self) -> float:
+        ...
+    @property
+    def duration(self) -> float:
+        ...
+    @property
+    def found(self) -> bool:
+        ...
+    @property
+    def lag_step(self) -> float:
+        ...
+    @property
+    def period(self) -> float:
+        ...
+    @property
+    def reason(self) -> str:
+        ...
+    @property
+    def share(self) -> float:
+        ...
+    @property
+    def strength(self) -> float:
+        ...
+class PeriodOptions:
+    def __init__(self) -> None:
+        ...
+    @property
+    def band_high(self) -> float:
+        ...
+    @band_high.setter
+    def band_high(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def band_low(self) -> float:
+        ...
+    @band_low.setter
+    def band_low(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def max_lag_fraction(self) -> float:
+        ...
+    @max_lag_fraction.setter
+    def max_lag_fraction(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def min_prominence(self) -> float:
+        ...
+    @min_prominence.setter
+    def min_prominence(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def near_highest(self) -> float:
+        ...
+    @near_highest.setter
+    def near_highest(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def points_per_fastest_period(self) -> float:
+        ...
+    @points_per_fastest_period.setter
+    def points_per_fastest_period(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
 class RslOptions:
     gains: LearningGains
     integrator: Integrator
@@ -333,6 +406,12 @@ class RslOptions:
     def integer_tolerance(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
+    def loop_snap(self) -> float:
+        ...
+    @loop_snap.setter
+    def loop_snap(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
     def max_oscillators(self) -> int:
         ...
     @max_oscillators.setter
@@ -361,6 +440,18 @@ class RslOptions:
         ...
     @min_periodicity.setter
     def min_periodicity(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def min_share(self) -> float:
+        ...
+    @min_share.setter
+    def min_share(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def min_strength(self) -> float:
+        ...
+    @min_strength.setter
+    def min_strength(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
     def min_round_time(self) -> float:
@@ -596,6 +687,8 @@ class AdaptiveFourier:
     def time(self) -> float:
         ...
 def compute_normalization(times: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], values: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]", "flags.c_contiguous"]) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.bool], "[m, 1]"]]:
+    ...
+def estimate_period(times: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], values: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]", "flags.c_contiguous"], options: PeriodOptions = ...) -> PeriodEstimate:
     ...
 def learn_rsl(times: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], values: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]", "flags.c_contiguous"], names: collections.abc.Sequence[str], options: RslOptions, progress: collections.abc.Callable[[int, float, float, float], bool] = None, provenance: str = '{}') -> tuple[Result, str, typing.Any, list[RslRound], int, float, float]:
     ...

@@ -8,7 +8,8 @@ add_executable(pcpg_tests
   test_batch.cpp
   test_pattern.cpp
   test_pattern_io.cpp
-  test_generator.cpp)
+  test_generator.cpp
+  test_metrics.cpp)
 target_link_libraries(pcpg_tests PRIVATE pcpg::pcpg pcpg_options nlohmann_json::nlohmann_json GTest::gtest_main)
 gtest_discover_tests(pcpg_tests DISCOVERY_MODE PRE_TEST)
 

@@ -73,6 +73,10 @@ struct RslOptions {
   double min_strength = 0.25;
   /// ... and hold at least this share of the motion, or there is no rhythm to learn.
   double min_share = 0.05;
+  /// A fundamental that fits the replayed loop within this many periods of a whole number n is
+  /// taken as n periods of the loop exactly (the loop's mean tempo rather than the local one at
+  /// the end of the round).
+  double loop_snap = 0.2;
   int reference_channel = -1;        ///< -1: chosen from the data
   unsigned seed = 0;                 ///< start phases of the round-0 oscillators
   double record_interval = 0.1;      ///< history record interval (s); <= 0 none
