@@ -27,15 +27,18 @@ KINECT_V1 = (
 _UNIT = {"m": 1.0, "cm": 100.0, "mm": 1000.0}
 
 
-def random_arm_angles(rng, n, side, *, min_elbow=0.35, margin=0.05):
+def random_arm_angles(rng, n, side, *, min_elbow=0.35, margin=0.05, max_roll=None):
     """Random (n, 4) NAO angles of one arm inside its limits, elbow bent at least ``min_elbow``.
 
-    A straight elbow (ElbowRoll 0) leaves ElbowYaw undefined, so |ElbowRoll| >= min_elbow.
+    A straight elbow (ElbowRoll 0) leaves ElbowYaw undefined, so |ElbowRoll| >= min_elbow; an
+    upper arm straight sideways leaves ShoulderPitch undefined: ``max_roll`` bounds |ShoulderRoll|.
     """
     names = [side + j for j in ("ShoulderPitch", "ShoulderRoll", "ElbowYaw", "ElbowRoll")]
     lo, hi = nao.position_limits(names)
     lo = np.asarray(lo) + margin
     hi = np.asarray(hi) - margin
+    if max_roll is not None:
+        lo[1], hi[1] = max(lo[1], -max_roll), min(hi[1], max_roll)
     if side == "L":
         hi[3] = min(hi[3], -min_elbow)
     else:

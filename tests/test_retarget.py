@@ -17,13 +17,19 @@ def _angles_by_name(res):
     return {n: res.angles[:, i] for i, n in enumerate(res.joint_names)}
 
 
+def _well_defined(rng, n, side):
+    """Random independent frames where every angle is well defined: the retargeting keeps them
+    exactly (no smoothing: |cos ShoulderRoll| and |sin ElbowRoll| above 0.5)."""
+    return random_arm_angles(rng, n, side, min_elbow=0.56, max_roll=1.0)
+
+
 @pytest.mark.parametrize("up_axis", UP_AXES)
 @pytest.mark.parametrize("unit", ["m", "cm", "mm"])
 def test_round_trip_recovers_angles_within_one_degree(up_axis, unit):
     rng = np.random.default_rng(hash((up_axis, unit)) % 2**32)
     n = 400
-    left = random_arm_angles(rng, n, "L")
-    right = random_arm_angles(rng, n, "R")
+    left = _well_defined(rng, n, "L")
+    right = _well_defined(rng, n, "R")
     torso = Rotation.from_euler("zyx", [0.7, 0.2, -0.15])  # turned and leaning body
     P = body_points(left, right, torso=torso, up_axis=up_axis, unit=unit, origin=(0.3, -1.0, 2.0))
     res = retarget_arms(P)
@@ -38,7 +44,7 @@ def test_round_trip_recovers_angles_within_one_degree(up_axis, unit):
 
 def test_round_trip_without_torso_points_uses_up_axis():
     rng = np.random.default_rng(3)
-    left, right = random_arm_angles(rng, 200, "L"), random_arm_angles(rng, 200, "R")
+    left, right = _well_defined(rng, 200, "L"), _well_defined(rng, 200, "R")
     P = body_points(left, right, up_axis="-y", unit="cm")
     arms_only = {k: v for k, v in P.items() if k[0] in "LR" and not k.endswith("Hip")}
     res = retarget_arms(arms_only, up_axis="-y")
@@ -125,7 +131,7 @@ def test_elbow_yaw_is_held_where_the_elbow_is_straight():
 
 def test_sides_camera_swaps_mirrored_labels():
     rng = np.random.default_rng(8)
-    left, right = random_arm_angles(rng, 60, "L"), random_arm_angles(rng, 60, "R")
+    left, right = _well_defined(rng, 60, "L"), _well_defined(rng, 60, "R")
     # subject 2.5 m in front of a camera at the origin, facing it (forward = -z), y up
     P = body_points(left, right, up_axis="+y")  # forward +x, left -z, up +y
     facing = Rotation.from_euler("y", 90, degrees=True)  # forward -> -z, left -> -x

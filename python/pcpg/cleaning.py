@@ -8,7 +8,7 @@ Steps, in the order :func:`pcpg.load_demonstration` applies them:
    threshold are treated as missing; gaps up to ``max_gap`` seconds are bridged by interpolation
    ("filled"), longer gaps are cut: the longest stretch where every required point is good is kept.
 2. :func:`lowpass`: zero-phase Butterworth low-pass (``scipy.signal.sosfiltfilt``).
-3. Retargeting (in :mod:`pcpg.retarget`), with clipping to NAO's limits.
+3. Retargeting (in :mod:`pcpg.retarget`), continuous and saturated at NAO's limits.
 4. :func:`detect_rhythmic_segment`: the start and end of the recording where the arms are raised
    into the rhythm and lowered out of it are cut. A sample belongs to the rhythm when the motion one
    period later repeats it (sliding-window periodicity error below ``threshold``); only the two ends
@@ -63,9 +63,16 @@ class CleaningReport:
     lowpass_hz : float or None
         Cut-off of the zero-phase low-pass, None when not applied.
     clipped : dict
-        Samples (of the kept frames) clipped to NAO's limits per joint.
+        Samples (of the kept frames) saturated at NAO's limits per joint.
+    at_limit : dict
+        Share (0..1) of the kept frames in which each joint is saturated at a limit.
     max_excess_deg : dict
-        Largest excess beyond the limits per joint (deg) before clipping.
+        Largest excess beyond the limits per joint (deg): how far past its limit the angle the joint
+        needed lay, before saturation.
+    retarget_error : dict
+        Cartesian error left by the retargeting over the kept frames (empty for angle tables): see
+        :func:`pcpg.retarget.error_summary` (``elbow_deg``, ``hand_deg`` as ``{"rms", "max"}`` in
+        degrees, ``hand_position`` as a fraction of NAO's arm length, ``arms`` per robot arm).
     segment : tuple of float
         (start, end) time (s, in the file's time axis) of the kept part.
     rhythm : dict
@@ -85,6 +92,8 @@ class CleaningReport:
     lowpass_hz: float | None = None
     clipped: dict = field(default_factory=dict)
     max_excess_deg: dict = field(default_factory=dict)
+    at_limit: dict = field(default_factory=dict)
+    retarget_error: dict = field(default_factory=dict)
     segment: tuple = (0.0, 0.0)
     rhythm: dict = field(default_factory=dict)
     notes: list = field(default_factory=list)

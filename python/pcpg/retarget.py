@@ -35,6 +35,7 @@ from dataclasses import dataclass, field
 from typing import Mapping
 
 import numpy as np
+from scipy.linalg import solveh_banded
 
 from . import nao
 
@@ -49,6 +50,11 @@ __all__ = [
     "mirror_angles",
     "arm_forward_kinematics",
     "arm_joint_names",
+    "continuous_arm_angles",
+    "saturate",
+    "arm_errors",
+    "error_summary",
+    "retargeting_line",
 ]
 
 POINT_NAMES = (
@@ -181,6 +187,185 @@ def _hold(angle: np.ndarray, held: np.ndarray) -> np.ndarray:
     return np.where(held, np.arctan2(s, c), angle)
 
 
+# Continuous retargeting (see the module docstring)
+_WELL_DEFINED = 0.5  # conditioning (|cos ShoulderRoll|, |sin ElbowRoll|) from which an angle is exact
+_PIN = 1e6  # smoother weight of a well-defined sample: kept as computed
+_SMOOTH = 4.0  # smoother weight of a squared step between frames (units of a well-defined sample)
+_ARM = ("ShoulderPitch", "ShoulderRoll", "ElbowYaw", "ElbowRoll")
+
+
+def _wrap(a):
+    """Angles wrapped into [-pi, pi)."""
+    return np.remainder(np.asarray(a, dtype=float) + np.pi, 2.0 * np.pi) - np.pi
+
+
+def saturate(angle: np.ndarray, lower: float, upper: float, cond: np.ndarray | None = None, *, jump_weight: float = 1.0):
+    """Saturate a time series of angles (rad, any branch) at the limits ``[lower, upper]``.
+
+    An angle is a point on the circle: inside the range it is kept (wrapped into it); outside,
+    the joint rests at a limit. Which limit is chosen per run of consecutive samples beyond the
+    range, not per sample (per sample, the nearer limit flips where the wanted angle crosses the
+    point opposite the range, the +-pi seam of atan2 for ShoulderPitch and ElbowYaw): the run rests
+    at one limit, or moves once from one limit to the other, whichever costs least, with
+
+    ``cost = sum_t (cond_t d_t)^2 + jump_weight sum_jumps (cond_jump step)^2``
+
+    ``d_t`` the distance from the wanted angle to the limit used, ``step`` every jump between
+    neighbouring samples (into the run, inside it, out of it) and ``cond_jump`` the smaller
+    conditioning of the two samples (1 when ``cond`` is None): a joint pushed past a limit stays
+    there, and where it has to change sides it does so where the angle matters least.
+
+    Returns ``(saturated, excess)``, both shape (T,): ``excess`` (rad, >= 0) is how far the wanted
+    angle lay beyond the limit used.
+    """
+    a = _wrap(angle)
+    T = a.size
+    c = np.ones(T) if cond is None else np.clip(np.asarray(cond, dtype=float), 0.0, 1.0)
+    inside = (a >= lower) & (a <= upper)
+    d_lo = np.abs(_wrap(a - lower))
+    d_hi = np.abs(_wrap(a - upper))
+    at_hi = np.zeros(T, dtype=bool)
+    edges = np.diff(np.concatenate([[0], (~inside).astype(np.int8), [0]]))
+    width = upper - lower
+    for s0, s1 in zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)):
+        n = s1 - s0
+        cs = c[s0:s1]
+        L = np.concatenate([[0.0], np.cumsum((cs * d_lo[s0:s1]) ** 2)])
+        H = np.concatenate([[0.0], np.cumsum((cs * d_hi[s0:s1]) ** 2)])
+        k = np.arange(n + 1)  # the run moves to the second limit at sample s0 + k
+        inner = np.zeros(n + 1)
+        inner[1:n] = jump_weight * (np.minimum(cs[:-1], cs[1:]) * width) ** 2
+        costs = []
+        for first, second, F, S in ((lower, upper, L, H), (upper, lower, H, L)):
+            cost = F[k] + S[n] - S[k] + inner
+            head = np.where(k > 0, first, second)  # limit of the run's first sample
+            tail = np.where(k < n, second, first)  # ... and of its last
+            if s0 > 0:
+                cost = cost + jump_weight * (min(c[s0 - 1], c[s0]) * (a[s0 - 1] - head)) ** 2
+            if s1 < T:
+                cost = cost + jump_weight * (min(c[s1 - 1], c[s1]) * (a[s1] - tail)) ** 2
+            costs.append(cost)
+        costs = np.stack(costs)  # (2, n + 1): lower first, upper first
+        order, kk = np.unravel_index(int(np.argmin(costs)), costs.shape)
+        seg = np.arange(n) >= kk  # samples on the second limit
+        at_hi[s0:s1] = seg if order == 0 else ~seg
+    sat = np.where(inside, a, np.where(at_hi, upper, lower))
+    excess = np.where(inside, 0.0, np.where(at_hi, d_hi, d_lo))
+    return sat, excess
+
+
+def _smooth(x: np.ndarray, cond: np.ndarray, lam: float = _SMOOTH, well: float = _WELL_DEFINED) -> np.ndarray:
+    """Weighted smoothing of ``x`` (T,) where its conditioning ``cond`` is below ``well``.
+
+    Minimises ``sum w_t (z_t - x_t)^2 + lam sum (z_t - z_{t-1})^2`` with ``w_t`` pinning the
+    well-defined samples (``cond >= well``) and ``w_t = (cond_t / well)^2`` below: the inverse
+    variance of an angle whose sensitivity to the measured direction is ``cond``. An undetermined
+    angle is thus interpolated from its determined neighbours, continuously, instead of following
+    noise. One banded solve: O(T).
+    """
+    poor = cond < well
+    if x.size < 3 or not poor.any():
+        return x
+    w = np.where(poor, (np.clip(cond, 0.0, well) / well) ** 2 + 1e-9, _PIN)
+    ab = np.empty((2, x.size))
+    ab[1] = w + 2.0 * lam
+    ab[1, 0] -= lam
+    ab[1, -1] -= lam
+    ab[0] = -lam
+    return solveh_banded(ab, w * x, check_finite=False)
+
+
+def continuous_arm_angles(upper: np.ndarray, fore: np.ndarray, side: str, *, min_cond: float = 0.1) -> dict:
+    """NAO angles of one arm, continuous over time and within the limits.
+
+    Parameters
+    ----------
+    upper, fore : ndarray, shape (T, 3)
+        Shoulder-to-elbow and elbow-to-wrist vectors in the torso frame (any length), frame by
+        frame of a recording.
+    side : {"L", "R"}
+        The NAO arm whose limits apply.
+    min_cond : float
+        An angle counts as undetermined (``held``; its excess is not reported) where its
+        conditioning (``|cos ShoulderRoll|`` for ShoulderPitch, ``|sin ElbowRoll|`` for ElbowYaw)
+        is below this.
+
+    Returns
+    -------
+    dict
+        ``angles`` (T, 4) ShoulderPitch, ShoulderRoll, ElbowYaw, ElbowRoll (rad, within the
+        limits); ``wanted`` (T, 4) the angles needed (the limit plus the excess where saturated);
+        ``pitch_held``, ``yaw_held`` (T,) bool.
+    """
+    names = [side + j for j in _ARM]
+    lo, hi = nao.position_limits(names)
+    u = _unit(np.asarray(upper, dtype=float))
+    f = _unit(np.asarray(fore, dtype=float))
+    # 1. ShoulderPitch: the direction of u around the torso y axis; exact where the arm is not
+    #    sideways, saturated with hysteresis, interpolated where it is sideways
+    cond_p = np.hypot(u[:, 0], u[:, 2])
+    p_sat, p_exc = saturate(np.arctan2(-u[:, 2], u[:, 0]), lo[0], hi[0], cond_p)
+    p = np.clip(_smooth(p_sat, cond_p), lo[0], hi[0])
+    # 2. ShoulderRoll: the best for that pitch (u seen in the pitched frame), saturated
+    cp, sp = np.cos(p), np.sin(p)
+    r, r_exc = saturate(np.arctan2(u[:, 1], cp * u[:, 0] - sp * u[:, 2]), lo[1], hi[1])
+    # 3. ElbowYaw: the forearm in NAO's upper-arm frame, exact where the elbow is bent
+    g = np.einsum("tji,tj->ti", _rot_y(p) @ _rot_z(r), f)
+    sgn = -1.0 if side == "L" else 1.0
+    cond_y = np.hypot(g[:, 1], g[:, 2])
+    y_sat, y_exc = saturate(np.arctan2(sgn * g[:, 2], sgn * g[:, 1]), lo[2], hi[2], cond_y)
+    y = np.clip(_smooth(y_sat, cond_y), lo[2], hi[2])
+    # 4. ElbowRoll: the best for that yaw, signed, saturated
+    cy, sy = np.cos(y), np.sin(y)
+    e, e_exc = saturate(np.arctan2(g[:, 1] * cy + g[:, 2] * sy, g[:, 0]), lo[3], hi[3])
+    pitch_held = cond_p < min_cond
+    yaw_held = cond_y < min_cond
+    p_exc = np.where(pitch_held, 0.0, p_exc)
+    y_exc = np.where(yaw_held, 0.0, y_exc)
+    angles = np.column_stack([p, r, y, e])
+    sat = np.column_stack([p_sat, r, y_sat, e])
+    exc = np.column_stack([p_exc, r_exc, y_exc, e_exc])
+    direction = np.where(np.isclose(sat, hi), 1.0, -1.0)
+    wanted = np.where(exc > 0, sat + direction * exc, angles)
+    return {"angles": angles, "wanted": wanted, "pitch_held": pitch_held, "yaw_held": yaw_held}
+
+
+def _angle_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return np.arctan2(np.linalg.norm(np.cross(a, b), axis=-1), np.sum(a * b, axis=-1))
+
+
+def arm_errors(angles: np.ndarray, upper: np.ndarray, fore: np.ndarray) -> dict[str, np.ndarray]:
+    """Cartesian error of NAO-convention arm angles against the human arm, per frame.
+
+    ``angles`` (T, 4 or 5) of one arm in its own side's convention, ``upper``/``fore`` (T, 3) the
+    human shoulder-to-elbow and elbow-to-wrist vectors in the torso frame. Both arms are drawn
+    with :func:`arm_forward_kinematics` from the shoulder:
+
+    ``elbow``
+        angle (rad) at the shoulder between the human and the NAO elbow: the upper-arm direction
+        error (the elbow position error is ``2 sin(elbow / 2)`` upper-arm lengths);
+    ``hand``
+        angle (rad) at the elbow between the human and the NAO hand: the forearm direction error;
+    ``hand_position``
+        distance between the hands when both arms have NAO's segment lengths (upper arm, forearm
+        and hand: 0.219 m), as a fraction of that length.
+    """
+    a = np.atleast_2d(np.asarray(angles, dtype=float))
+    u = _unit(np.asarray(upper, dtype=float))
+    f = _unit(np.asarray(fore, dtype=float))
+    unit = arm_forward_kinematics(a, "L", upper_length=1.0, fore_length=1.0, hand_length=0.0)
+    nu, nf = unit["Elbow"], unit["Wrist"] - unit["Elbow"]
+    L1, L2 = nao.UPPER_ARM_LENGTH, nao.LOWER_ARM_LENGTH + nao.HAND_OFFSET_X
+    human_hand = L1 * u + L2 * f
+    robot_hand = arm_forward_kinematics(a, "L", upper_length=L1, fore_length=nao.LOWER_ARM_LENGTH,
+                                        hand_length=nao.HAND_OFFSET_X)["Hand"]  # fmt: skip
+    return {
+        "elbow": _angle_between(u, nu),
+        "hand": _angle_between(f, nf),
+        "hand_position": np.linalg.norm(human_hand - robot_hand, axis=-1) / (L1 + L2),
+    }
+
+
 def arm_joint_names(arms: str = "both", wrist: bool = True) -> tuple[str, ...]:
     """NAO joint names for ``arms`` in {"left", "right", "both"}."""
     if arms not in ("left", "right", "both"):
@@ -232,12 +417,12 @@ class RetargetResult:
     Attributes
     ----------
     angles : ndarray, shape (T, J)
-        NAO joint angles (rad), clipped to the limits.
+        NAO joint angles (rad), within the limits.
     joint_names : tuple of str
     clipped : dict
-        Samples clipped per joint.
+        Samples per joint where the joint was saturated at a limit (the angle it needed lay beyond).
     max_excess : dict
-        Largest amount (rad) by which a joint exceeded its limit before clipping.
+        Largest amount (rad) by which the angle a joint needed lay beyond its limit.
     held : dict
         Samples per ElbowYaw joint where the elbow was too straight to define it, and per
         ShoulderPitch joint where the upper arm pointed straight sideways (interpolated there).
@@ -246,7 +431,18 @@ class RetargetResult:
     torso_up_from : str
         ``"Hips"``, ``"Spine"`` or ``"up_axis"``.
     unclipped : ndarray, shape (T, J)
-        The angles before clipping.
+        The angles the joints needed: equal to ``angles`` where the joint is not saturated, the
+        limit plus the excess where it is (so ``clip_to_limits(unclipped)`` gives ``clipped`` and
+        ``max_excess``). Where an angle is undetermined (``held``) it is not counted as beyond.
+    errors : dict
+        Per robot arm (``"L"``, ``"R"``): arrays of shape (T,) of the Cartesian error left after
+        retargeting, see :func:`arm_errors`: ``"elbow"`` and ``"hand"`` (rad), ``"hand_position"``
+        (fraction of NAO's arm length).
+    segments : dict
+        Per robot arm: the person's upper-arm and forearm unit directions in the torso frame,
+        arrays of shape (T, 3) (of the mirrored arm with ``mirror=True``).
+    method : str
+        ``"continuous"`` or ``"per-frame"``.
     """
 
     angles: np.ndarray
@@ -257,6 +453,78 @@ class RetargetResult:
     sides_swapped: bool = False
     torso_up_from: str = ""
     unclipped: np.ndarray | None = None
+    errors: dict = field(default_factory=dict)
+    segments: dict = field(default_factory=dict)
+    method: str = "continuous"
+
+    def report(self, start: int = 0, stop: int | None = None) -> dict:
+        """Figures of frames ``start:stop`` (what :attr:`Demonstration.cleaning` records).
+
+        Returns a dict with ``clipped`` (frames saturated per joint), ``at_limit`` (their share of
+        the frames), ``max_excess_deg`` (largest excess beyond the limit per joint, deg) and
+        ``retarget_error`` (see :func:`error_summary`).
+        """
+        sl = slice(start, stop)
+        wanted = self.unclipped if self.unclipped is not None else self.angles
+        _, counts, worst = clip_to_limits(wanted[sl], self.joint_names)
+        n = max(1, wanted[sl].shape[0])
+        return {
+            "clipped": counts,
+            "at_limit": {k: c / n for k, c in counts.items()},
+            "max_excess_deg": {k: float(np.degrees(v)) for k, v in worst.items()},
+            "retarget_error": error_summary({s: {k: v[sl] for k, v in e.items()} for s, e in self.errors.items()}, self.method),
+        }
+
+
+def _stats(x: np.ndarray, scale: float = 1.0) -> dict:
+    x = np.asarray(x, dtype=float)
+    if x.size == 0:
+        return {"rms": 0.0, "max": 0.0}
+    return {"rms": float(np.sqrt(np.mean(x**2)) * scale), "max": float(np.max(x) * scale)}
+
+
+def error_summary(errors: Mapping[str, Mapping[str, np.ndarray]], method: str = "continuous") -> dict:
+    """RMS and maximum over frames of the per-frame errors of :func:`arm_errors`.
+
+    Returns ``{"method", "elbow_deg", "hand_deg", "hand_position", "arms"}``: the first three pool
+    the arms (``{"rms", "max"}``; degrees, degrees, fraction of NAO's arm length), ``"arms"`` holds
+    the same three per robot arm.
+    """
+    keys = (("elbow", "elbow_deg", float(np.degrees(1.0))), ("hand", "hand_deg", float(np.degrees(1.0))),
+            ("hand_position", "hand_position", 1.0))  # fmt: skip
+    out = {"method": method}
+    for k, name, scale in keys:
+        allv = [np.asarray(e[k]) for e in errors.values()]
+        out[name] = _stats(np.concatenate(allv) if allv else np.zeros(0), scale)
+    out["arms"] = {s: {name: _stats(e[k], scale) for k, name, scale in keys} for s, e in errors.items()}
+    return out
+
+
+def retargeting_line(cleaning: Mapping, joint_names=None) -> str | None:
+    """One line on the retargeting of a Demonstration, from its ``cleaning`` record; None if the
+    demonstration was not retargeted (an angle table).
+
+    ``retargeting: elbow error 3.1° RMS (max 9.8°), hand 4.0° RMS (max 12.0°); at a limit:
+    LShoulderRoll 12 % of frames (max 18° past), RElbowRoll 3 % (max 5° past)``
+    """
+    err = cleaning.get("retarget_error") or {}
+    if "elbow_deg" not in err:
+        return None
+    e, h = err["elbow_deg"], err["hand_deg"]
+    text = (f"retargeting: elbow error {e['rms']:.1f}\u00b0 RMS (max {e['max']:.1f}\u00b0), "
+            f"hand {h['rms']:.1f}\u00b0 RMS (max {h['max']:.1f}\u00b0); at a limit: ")
+    share = cleaning.get("at_limit") or {}
+    excess = cleaning.get("max_excess_deg") or {}
+    names = [n for n in (joint_names if joint_names is not None else share) if share.get(n, 0.0) > 0.0]
+    names.sort(key=lambda n: -share[n])
+    if not names:
+        return text + "none"
+    parts = []
+    for i, n in enumerate(names):
+        pct = 100.0 * share[n]
+        pct_text = f"{pct:.0f} %" if pct >= 1.0 else "<1 %"
+        parts.append(f"{n} {pct_text}{' of frames' if i == 0 else ''} (max {excess.get(n, 0.0):.0f}\u00b0 past)")
+    return text + ", ".join(parts)
 
 
 def _swap_sides(points):
@@ -295,14 +563,16 @@ def retarget_arms(
     sides: str = "labels",
     wrist: bool = True,
     yaw_min_sin: float = 0.1,
+    method: str = "continuous",
 ) -> RetargetResult:
     """NAO arm angles from human arm positions.
 
     Parameters
     ----------
     points : mapping of str to ndarray, shape (T, 3)
-        Positions keyed by :data:`POINT_NAMES`; needs ``LShoulder`` and ``RShoulder`` and the
-        elbow and wrist of every arm used. Any unit (angles are scale-free).
+        Positions keyed by :data:`POINT_NAMES`, frame by frame of a recording; needs ``LShoulder``
+        and ``RShoulder`` and the elbow and wrist of every arm used. Any unit (angles are
+        scale-free).
     arms : {"both", "left", "right"}
         NAO arms to produce.
     mirror : bool
@@ -316,8 +586,15 @@ def retarget_arms(
     wrist : bool
         Include the WristYaw columns (held at 0: not observable from the points).
     yaw_min_sin : float
-        See :func:`arm_angles`.
+        ElbowYaw (ShoulderPitch) counts as undetermined, ``held``, where ``|sin ElbowRoll|``
+        (``|cos ShoulderRoll|``) is below this; its excess beyond a limit is not reported there.
+    method : {"continuous", "per-frame"}
+        ``"continuous"`` (see the module docstring); ``"per-frame"`` is the former method (the
+        formulas of :func:`arm_angles` frame by frame, then clipping), kept to measure against:
+        it flips branches and jumps.
     """
+    if method not in ("continuous", "per-frame"):
+        raise ValueError(f"method must be 'continuous' or 'per-frame', got {method!r}")
     names = arm_joint_names(arms, wrist)
     for req in ("LShoulder", "RShoulder"):
         if req not in points:
@@ -333,8 +610,8 @@ def retarget_arms(
     frames, used = torso_frames(pts, up_axis)
     T = frames.shape[0]
     robot_sides = [s for s in ("L", "R") if arms == "both" or arms[0].upper() == s]
-    cols = {}
-    held_counts = {}
+    cols, wanted_cols = {}, {}
+    held_counts, errors, segments = {}, {}, {}
     for rside in robot_sides:
         hside = ("R" if rside == "L" else "L") if mirror else rside
         for req in ("Shoulder", "Elbow", "Wrist"):
@@ -344,28 +621,41 @@ def retarget_arms(
         fore = pts[hside + "Wrist"] - pts[hside + "Elbow"]
         upper_t = np.einsum("tji,tj->ti", frames, upper)
         fore_t = np.einsum("tji,tj->ti", frames, fore)
-        ang, held, pheld = arm_angles(upper_t, fore_t, hside, yaw_min_sin=yaw_min_sin)
-        base = ["ShoulderPitch", "ShoulderRoll", "ElbowYaw", "ElbowRoll"]
+        if method == "continuous":
+            sol = continuous_arm_angles(upper_t, fore_t, hside, min_cond=yaw_min_sin)
+            ang, want, held, pheld = sol["angles"], sol["wanted"], sol["yaw_held"], sol["pitch_held"]
+        else:
+            want, held, pheld = arm_angles(upper_t, fore_t, hside, yaw_min_sin=yaw_min_sin)
+            ang, _, _ = clip_to_limits(want, [hside + j for j in _ARM])
+        errors[rside] = arm_errors(ang, upper_t, fore_t)
+        segments[rside] = (_unit(upper_t), _unit(fore_t))
+        bnames = [hside + b for b in _ARM + ("WristYaw",)]
         block = np.column_stack([ang, np.zeros(T)])
-        base.append("WristYaw")
-        bnames = [hside + b for b in base]
+        wblock = np.column_stack([want, np.zeros(T)])
         if mirror:
-            block, bnames = mirror_angles(block, bnames)
-        for n, c in zip(bnames, block.T):
-            cols[n] = c
+            block, mnames = mirror_angles(block, bnames)
+            wblock, _ = mirror_angles(wblock, bnames)
+            bnames = mnames
+        for n, c, w in zip(bnames, block.T, wblock.T):
+            cols[n], wanted_cols[n] = c, w
         held_counts[rside + "ElbowYaw"] = int(held.sum())
         held_counts[rside + "ShoulderPitch"] = int(pheld.sum())
-    raw = np.column_stack([cols[n] for n in names]) if names else np.zeros((T, 0))
-    clipped, counts, worst = clip_to_limits(raw, names)
+    angles = np.column_stack([cols[n] for n in names]) if names else np.zeros((T, 0))
+    wanted = np.column_stack([wanted_cols[n] for n in names]) if names else np.zeros((T, 0))
+    angles, counts, worst = clip_to_limits(angles, names)  # a no-op but for rounding
+    _, counts, worst = clip_to_limits(wanted, names)
     return RetargetResult(
-        angles=clipped,
+        angles=angles,
         joint_names=names,
         clipped=counts,
         max_excess=worst,
         held=held_counts,
         sides_swapped=swapped,
         torso_up_from=used,
-        unclipped=raw,
+        unclipped=wanted,
+        errors=errors,
+        segments=segments,
+        method=method,
     )
 
 

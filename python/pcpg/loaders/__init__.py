@@ -384,9 +384,11 @@ def points_to_demonstration(
     else:
         report.rhythm = {"reason": "not cleaned"}
     time, angles = time[start:stop], angles[start:stop]
-    _, counts, worst = clip_to_limits(res.unclipped[start:stop], res.joint_names)  # over the kept frames
-    report.clipped = counts
-    report.max_excess_deg = {k: float(np.degrees(v)) for k, v in worst.items()}
+    figures = res.report(start, stop)  # over the kept frames
+    report.clipped = figures["clipped"]
+    report.at_limit = figures["at_limit"]
+    report.max_excess_deg = figures["max_excess_deg"]
+    report.retarget_error = figures["retarget_error"]
     report.output_frames = int(time.size)
     report.dropped = int(report.dropped_gaps + start + (res.angles.shape[0] - stop)) if clean else 0
     report.segment = (float(time[0]), float(time[-1]))
@@ -440,6 +442,7 @@ def _angles_to_demonstration(t, a, names, source, *, arms, mirror, wrist, clean,
     t, a = t[start:stop], a[start:stop]
     _, counts, worst = clip_to_limits(unclipped[start:stop], names)  # over the kept frames
     report.clipped = counts
+    report.at_limit = {k: c / max(1, stop - start) for k, c in counts.items()}
     report.max_excess_deg = {k: float(np.degrees(v)) for k, v in worst.items()}
     report.output_frames = int(t.size)
     report.segment = (float(t[0]), float(t[-1]))
