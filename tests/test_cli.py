@@ -128,6 +128,9 @@ def test_learn_writes_a_pattern_and_the_rounds_table(learned, recording):
     assert f"{true_hz:.2f}" in r.stdout or f"{p.frequency_hz:.3f} Hz" in r.stdout
     assert f"wrote {out}" in r.stdout
     assert not [n for n in _listing(out.parent) if n.startswith(".")], "temporary files left behind"
+    # one line on what the retargeting left, without -v
+    line = next(ln for ln in lines if ln.startswith("retargeting: "))
+    assert "elbow error" in line and "° RMS" in line and "at a limit: " in line
 
 
 def test_learn_progress_on_a_pipe_is_a_few_plain_lines(learned):

@@ -461,6 +461,10 @@ def cmd_learn(args, console: Console) -> int:
     if result.rounds:
         console.result(rounds_table(result.rounds))
     console.result(_learn_summary(result))
+    from .retarget import retargeting_line  # what retargeting left: Cartesian error, joints at a limit
+
+    if (line := retargeting_line(demo.cleaning, demo.joint_names)) is not None:
+        console.result(line)
     console.result(f"wrote {out} ({time.perf_counter() - t0:.1f} s)")
     if html is not None:
         console.result(f"report: {report_dir / html.name}")

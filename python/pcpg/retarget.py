@@ -188,7 +188,7 @@ def _hold(angle: np.ndarray, held: np.ndarray) -> np.ndarray:
 
 
 # Continuous retargeting (see the module docstring)
-_WELL_DEFINED = 0.5  # conditioning (|cos ShoulderRoll|, |sin ElbowRoll|) from which an angle is exact
+_WELL_DEFINED = 0.6  # conditioning (|cos ShoulderRoll|, |sin ElbowRoll|) from which an angle is exact
 _PIN = 1e6  # smoother weight of a well-defined sample: kept as computed
 _SMOOTH = 4.0  # smoother weight of a squared step between frames (units of a well-defined sample)
 _ARM = ("ShoulderPitch", "ShoulderRoll", "ElbowYaw", "ElbowRoll")
@@ -266,7 +266,8 @@ def _smooth(x: np.ndarray, cond: np.ndarray, lam: float = _SMOOTH, well: float =
     poor = cond < well
     if x.size < 3 or not poor.any():
         return x
-    w = np.where(poor, (np.clip(cond, 0.0, well) / well) ** 2 + 1e-9, _PIN)
+    q = (np.clip(cond, 0.0, well) / well) ** 2
+    w = np.where(poor, q / np.maximum(1.0 - q, 1.0 / _PIN) + 1e-9, _PIN)
     ab = np.empty((2, x.size))
     ab[1] = w + 2.0 * lam
     ab[1, 0] -= lam
