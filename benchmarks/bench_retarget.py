@@ -121,9 +121,9 @@ def _sweep_points(left, right, noise_m, rng):
 
 def sweeps(seed=0) -> dict:
     """Generated motions through the singular poses, positions with 1 cm of noise, 30 fps."""
-    from demo_helpers import FORE, UPPER, HALF_WIDTH
+    from demo_helpers import FORE, UPPER
 
-    from pcpg.retarget import arm_errors, error_summary, retarget_arms
+    from pcpg.retarget import error_summary, retarget_arms
 
     rng = np.random.default_rng(seed)
     n = 300
@@ -144,12 +144,12 @@ def sweeps(seed=0) -> dict:
     def direction(az, el):  # azimuth from forward towards left, elevation up
         return np.column_stack([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
 
-    # a lateral raise: the upper arm from hanging to overhead through straight sideways, 5 deg
-    # in front of and 5 deg behind the shoulder plane; elbow bent 30 deg
+    # "lift outstretched arms": the upper arm from hanging to overhead through straight sideways,
+    # 5 deg in front of and 5 deg behind the shoulder plane; the elbow almost straight (8 deg)
     for tag, az in (("lateral_raise_front", np.radians(85)), ("lateral_raise_behind", np.radians(95))):
         el = np.radians(-85 + 170 * s)
         u = direction(np.full(n, az), el)
-        f = direction(np.full(n, az), el + np.radians(30))
+        f = direction(np.full(n, az - np.radians(8)), el)
         cases[tag] = positions(u, f)
     # the elbow straightening and bending again (forearm in front of the upper arm)
     el = np.radians(-30.0)
@@ -175,7 +175,6 @@ def sweeps(seed=0) -> dict:
             row[m]["elbow_deg"] = {k: round(v, 2) for k, v in le["elbow_deg"].items()}
             row[m]["hand_deg"] = {k: round(v, 2) for k, v in le["hand_deg"].items()}
         out[tag] = row
-    del arm_errors, HALF_WIDTH
     return out
 
 

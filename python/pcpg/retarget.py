@@ -2,31 +2,70 @@
 
 Input: 3D positions of the points of a human skeleton (any unit, any up-axis), keyed by the
 canonical point names of :data:`POINT_NAMES` (``LShoulder``, ``LElbow``, ``LWrist``, ``LHand``, the
-``R`` side, and optionally ``Neck``, ``Spine``, ``Hips``, ``Head``). Output: NAO arm angles (rad).
+``R`` side, and optionally ``Neck``, ``Spine``, ``Hips``, ``Head``), frame by frame of a recording.
+Output: NAO arm angles (rad) within NAO's limits, continuous from frame to frame, and what the
+retargeting could not reproduce (per joint: frames at a limit and the excess beyond it; per arm:
+the Cartesian error of the elbow and the hand).
 
-Method, per frame:
+Method (``method="continuous"``, :func:`continuous_arm_angles`), for each arm:
 
 1. Torso frame (NAO convention: x forward, y left, z up). y points from the right shoulder to the
    left one; z is the direction from the hips (else the spine) to the middle of the shoulders,
    made orthogonal to y (without hips or spine it is the declared ``up_axis``); x = y cross z.
-2. Upper-arm direction u (shoulder to elbow) in the torso frame. NAO's shoulder is
-   ``Ry(ShoulderPitch) Rz(ShoulderRoll)`` with the zero pose pointing forward, so
-   ``u = (cos p cos r, sin r, -sin p cos r)``: ``r = asin(u_y)``, ``p = atan2(-u_z, u_x)``.
-3. Forearm direction f (elbow to wrist), expressed in the upper-arm frame
-   ``g = (Ry(p) Rz(r))^T f = Rx(ElbowYaw) (cos e, sin e, 0)``: ``|e| = acos(g_x)`` with the sign of
-   NAO's ElbowRoll range (left arm negative, right arm positive) and
-   ``ElbowYaw = atan2(g_z, g_y)`` taken for ``sin e`` of that sign.
-4. WristYaw turns the hand about the forearm axis; the wrist and hand points lie on that axis, so
+   The upper-arm direction u (shoulder to elbow) and the forearm direction f (elbow to wrist) are
+   taken in that frame. NAO's arm is ``Ry(ShoulderPitch) Rz(ShoulderRoll) Rx(ElbowYaw)
+   Rz(ElbowRoll)`` with the zero pose pointing forward, so ``u = (cos p cos r, sin r, -sin p cos r)``.
+2. ShoulderPitch ``p = atan2(-u_z, u_x)``, conditioned by ``|cos ShoulderRoll|`` (0 with the arm
+   straight sideways, where p is undetermined). It is saturated at the limits on the circle (see
+   :func:`saturate`: per run of frames beyond the limits one limit, or one move between the limits
+   where the angle matters least; never a wrap from -119.5 to +119.5 deg when the wanted pitch
+   crosses the +-180 deg seam of atan2 behind the shoulder), then smoothed where it is
+   ill-conditioned (see :func:`_smooth`: frames with conditioning >= 0.6 are kept exactly, the
+   others are interpolated from them, weighted by their conditioning).
+3. ShoulderRoll: the best for that pitch, ``atan2`` of u seen in the pitched frame, saturated.
+4. ElbowYaw: from the forearm seen in NAO's upper-arm frame (the actual one, after 2 and 3),
+   conditioned by ``|sin ElbowRoll|`` (0 with a straight elbow), saturated and smoothed like the
+   pitch.
+5. ElbowRoll: the best bend for that yaw (the forearm projected onto the plane the elbow bends in),
+   signed as NAO's range requires (left arm negative, right arm positive), saturated.
+6. WristYaw turns the hand about the forearm axis; the wrist and hand points lie on that axis, so
    three or four points per arm do not observe it. It is held at 0.
 
-Singularities: with a straight elbow (``sin e`` near 0) ElbowYaw is undefined; samples with
-``|sin e| < yaw_min_sin`` take ElbowYaw interpolated from the neighbouring well-defined samples
-(reported). With the upper arm straight sideways (``|cos ShoulderRoll| < pitch_min_cos``)
-ShoulderPitch is undefined and is interpolated the same way; NAO's roll limits (below 76 deg) keep
-such poses outside the robot's range anyway.
+The other solution of the same arm, ``(p + pi, pi - r, y - pi, e)``, and the other bend
+``(y + pi, -e)`` lie outside NAO's roll and elbow ranges, so within the limits the solution is
+unique where it is determined; continuity is then a matter of the undetermined angles (held and
+interpolated, not following noise), of the seam (unwrapped by the run-wise saturation) and of
+saturating instead of clipping a flipped value.
 
-Finally all angles are clipped to NAO's position limits (:mod:`pcpg.nao`) and the clipping is
-reported per joint.
+Errors (:func:`arm_errors`): ``elbow`` is the angle at the shoulder between the person's and NAO's
+elbow (the upper-arm direction error), ``hand`` the angle at the elbow between their hands (the
+forearm direction error), ``hand_position`` the distance between the hands with both arms drawn at
+NAO's segment lengths, as a fraction of that arm length. :meth:`RetargetResult.report` gives
+their RMS and maximum over frames, with the share of frames each joint spends at a limit.
+
+Why this method (measured by ``benchmarks/bench_retarget.py`` on the 38 recordings in
+../shared/demos, without rhythm trimming, and on generated sweeps through the singular poses with
+1 cm of noise; results in ``benchmarks/results/bench_retarget.json``): the former per-frame
+formulas (``method="per-frame"``) reproduce the arm exactly wherever NAO can, but flip branches:
+ShoulderPitch jumps by up to 226-239 deg and ElbowYaw by 239 deg between two frames of the MSR
+Kinect clips, on 30 frame steps where the person's arm turned slowly (by less than 720 deg/s),
+and by 188-239 deg on every sweep (arm sideways, straight elbow, arm across the seam). The
+continuous method keeps every joint step on every shared recording within twice the person's own
+segment rotation plus one frame of NAO's fastest joint (8.27 rad/s), such frames aside (the
+largest remaining step there: 76 deg, a fast MSR wave at 15 fps, where the per-frame step was 239),
+and the sweeps within 24-32 deg a frame. It costs accuracy where an angle is ill-conditioned and
+interpolated: the upper-arm error, 0 where NAO can reach before, is 0.4 deg RMS on the median
+recording and rises by at most 1.8 deg RMS on any recording but one whose skeleton flips for two
+frames (+7.5); the forearm error is 5.8 instead of 4.2 deg RMS on the median recording (by up to
+5.6 deg more on the hammer clips, whose elbow is nearly straight; 4 deg less on the running
+clips). Across the seam with the arm straight behind, resting at one limit costs 60 instead of
+47 deg RMS of upper-arm error: the per-frame clipping was nearer on average by jumping.
+
+A damped least-squares IK warm-started from the previous frame is not used: inside the limits
+the solution is unique where it is determined, so the analytic angles are what such an IK would
+converge to there; the IK alone would neither interpolate an undetermined angle nor choose the
+limit to rest at, and it loops over frames in Python, where the continuous method retargets
+100,000 frames in under a second (O(T): one banded solve per smoothed angle).
 """
 
 from __future__ import annotations
@@ -524,7 +563,8 @@ def retargeting_line(cleaning: Mapping, joint_names=None) -> str | None:
     for i, n in enumerate(names):
         pct = 100.0 * share[n]
         pct_text = f"{pct:.0f} %" if pct >= 1.0 else "<1 %"
-        parts.append(f"{n} {pct_text}{' of frames' if i == 0 else ''} (max {excess.get(n, 0.0):.0f}\u00b0 past)")
+        past = excess.get(n, 0.0)
+        parts.append(f"{n} {pct_text}{' of frames' if i == 0 else ''} (max {past:.{0 if past >= 1.0 else 1}f}\u00b0 past)")
     return text + ", ".join(parts)
 
 
