@@ -24,13 +24,15 @@ ARM4 = ("ShoulderPitch", "ShoulderRoll", "ElbowYaw", "ElbowRoll")
 
 
 def smooth_arms(t, seed=0):
-    """Slowly varying arm angles (n, 4) per side, inside NAO's limits, elbow bent."""
+    """Slowly varying arm angles (n, 4) per side, inside NAO's limits, elbow bent by 40 deg or
+    more and the upper arm 40 deg or more from sideways: every angle is well defined, so the
+    retargeting takes it exactly (it interpolates ill-conditioned ones)."""
     rng = np.random.default_rng(seed)
     f = 0.4 + 0.3 * rng.random(4)
     ph = rng.random(4) * 6
     s = np.sin(2 * np.pi * f * t[:, None] + ph)
-    left = np.array([0.5, 0.4, -0.3, -0.9]) + s * [0.5, 0.25, 0.5, 0.35]
-    right = np.array([0.5, -0.4, 0.3, 0.9]) + s[:, ::-1] * [0.5, -0.25, 0.5, 0.35]
+    left = np.array([0.5, 0.4, -0.3, -1.0]) + s * [0.5, 0.25, 0.5, 0.3]
+    right = np.array([0.5, -0.4, 0.3, 1.0]) + s[:, ::-1] * [0.5, -0.25, 0.5, 0.3]
     return left, right
 
 

@@ -263,10 +263,22 @@ def saturate(angle: np.ndarray, lower: float, upper: float, cond: np.ndarray | N
     inside = (a >= lower) & (a <= upper)
     d_lo = np.abs(_wrap(a - lower))
     d_hi = np.abs(_wrap(a - upper))
-    at_hi = np.zeros(T, dtype=bool)
+    at_hi = d_hi < d_lo  # the nearer limit, sample by sample
     edges = np.diff(np.concatenate([[0], (~inside).astype(np.int8), [0]]))
+    starts, stops = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+    if starts.size == 0:
+        return a, np.zeros(T)
+    # a run whose samples and inside neighbours all are nearer the same limit rests there: every
+    # term of the cost is then at its minimum (the common case; only the others need the search)
+    near_hi = np.abs(a - upper) < np.abs(a - lower)  # of the inside samples next to a run
+    before, after = np.maximum(starts - 1, 0), np.minimum(stops, T - 1)
+    first, last = starts == 0, stops == T  # no neighbour there
+    hi_count = np.add.reduceat((at_hi & ~inside).astype(np.int64), starts)  # per run
+    uniform_hi = (hi_count == stops - starts) & (first | near_hi[before]) & (last | near_hi[after])
+    uniform_lo = (hi_count == 0) & (first | ~near_hi[before]) & (last | ~near_hi[after])
+    hard = ~(uniform_hi | uniform_lo)
     width = upper - lower
-    for s0, s1 in zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)):
+    for s0, s1 in zip(starts[hard], stops[hard]):
         n = s1 - s0
         cs = c[s0:s1]
         L = np.concatenate([[0.0], np.cumsum((cs * d_lo[s0:s1]) ** 2)])
@@ -683,7 +695,7 @@ def retarget_arms(
         held_counts[rside + "ShoulderPitch"] = int(pheld.sum())
     angles = np.column_stack([cols[n] for n in names]) if names else np.zeros((T, 0))
     wanted = np.column_stack([wanted_cols[n] for n in names]) if names else np.zeros((T, 0))
-    angles, counts, worst = clip_to_limits(angles, names)  # a no-op but for rounding
+    angles, _, _ = clip_to_limits(angles, names)  # already within; guards the last ulp
     _, counts, worst = clip_to_limits(wanted, names)
     return RetargetResult(
         angles=angles,
