@@ -48,12 +48,13 @@ Why this method (measured by ``benchmarks/bench_retarget.py`` on the 38 recordin
 1 cm of noise; results in ``benchmarks/results/bench_retarget.json``): the former per-frame
 formulas (``method="per-frame"``) reproduce the arm exactly wherever NAO can, but flip branches:
 ShoulderPitch jumps by up to 226-239 deg and ElbowYaw by 239 deg between two frames of the MSR
-Kinect clips, on 30 frame steps where the person's arm turned slowly (by less than 720 deg/s),
-and by 188-239 deg on every sweep (arm sideways, straight elbow, arm across the seam). The
-continuous method keeps every joint step on every shared recording within twice the person's own
-segment rotation plus one frame of NAO's fastest joint (8.27 rad/s), such frames aside (the
-largest remaining step there: 76 deg, a fast MSR wave at 15 fps, where the per-frame step was 239),
-and the sweeps within 24-32 deg a frame. It costs accuracy where an angle is ill-conditioned and
+Kinect clips while the person's arm turns slowly, and by 188-239 deg on every sweep (arm
+sideways, straight elbow, arm across the seam). Bound a joint's step between two frames by twice
+the person's own upper-arm or forearm rotation plus one frame of NAO's fastest joint (8.27 rad/s),
+leaving out the steps where the skeleton itself turns faster than 720 deg/s (a tracking glitch):
+the per-frame method breaks it on 30 of the 4,052 such steps of the shared recordings, by up to
+199 deg; the continuous method on none (its largest step there is 76 deg, a fast MSR wave at
+15 fps, against 239 before), and the sweeps stay within 24-32 deg a frame. It costs accuracy where an angle is ill-conditioned and
 interpolated: the upper-arm error, 0 where NAO can reach before, is 0.4 deg RMS on the median
 recording and rises by at most 1.8 deg RMS on any recording but one whose skeleton flips for two
 frames (+7.5); the forearm error is 5.8 instead of 4.2 deg RMS on the median recording (by up to
