@@ -261,6 +261,7 @@ PYBIND11_MODULE(_core, m) {
       .def_readwrite("min_strength", &pcpg::RslOptions::min_strength)
       .def_readwrite("min_share", &pcpg::RslOptions::min_share)
       .def_readwrite("loop_snap", &pcpg::RslOptions::loop_snap)
+      .def_readwrite("min_read_time", &pcpg::RslOptions::min_read_time)
       .def_readwrite("reference_channel", &pcpg::RslOptions::reference_channel)
       .def_readwrite("seed", &pcpg::RslOptions::seed)
       .def_readwrite("record_interval", &pcpg::RslOptions::record_interval);

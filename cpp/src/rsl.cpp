@@ -216,8 +216,10 @@ double round_waveform_error(const Pattern& pattern, const Normalization& norm, c
 
 /// Splices the loop at a whole number of periods: among windows of about n periods (length
 /// within 3 % of n T, as the estimate of T is not exact) the one whose end continues best into
-/// its start, judged over a quarter period after both (value and slope alike). fs: sampling
-/// rate (Hz). Sets loop_start and loop_length (s from the first sample).
+/// its start, judged over a quarter period after both (value and slope alike), or over what is
+/// left after n periods when a short recording has less (down to two grid points: a recording of
+/// 3.2 periods then loops three of them instead of two). fs: sampling rate (Hz). Sets
+/// loop_start and loop_length (s from the first sample).
 void splice_loop(const SignalView& s, const Normalization& norm, double period, double fs, double* loop_start,
                  double* loop_length) {
   const double grid_dt = std::min(period / 64.0, 1.0 / fs);
@@ -227,16 +229,18 @@ void splice_loop(const SignalView& s, const Normalization& norm, double period, 
   const double h = Dc / ng;
   const int periods = static_cast<int>(std::floor(Dc / (period * 1.03)));
   const int quarter = std::max(2, static_cast<int>(std::lround(0.25 * period / h)));
+  int span = quarter;  // grid points the seam is judged over, for the window count at hand
   auto seam_of = [&](int si, int li) {
     double seam = 0.0;
-    for (int q = 0; q < quarter; ++q) seam += (g.col(si + q) - g.col(si + li + q)).squaredNorm();
-    return seam / quarter;
+    for (int q = 0; q < span; ++q) seam += (g.col(si + q) - g.col(si + li + q)).squaredNorm();
+    return seam / span;
   };
   double best = 1e300;
-  int best_si = -1, best_li = 0;
+  int best_si = -1, best_li = 0, best_span = quarter;
   *loop_start = 0.0;
   *loop_length = std::max(1, periods) * period;
   for (int n_p = std::max(2, periods); n_p >= std::max(2, periods - 1); --n_p) {
+    span = std::clamp(ng - 1 - static_cast<int>(std::lround(n_p * period / h)), 2, quarter);
     for (int li = static_cast<int>(std::floor(n_p * period * 0.97 / h)); li <= static_cast<int>(std::ceil(n_p * period * 1.03 / h)); ++li) {
       // The seam decides the length only where it clearly prefers one: on a noisy recording
       // every length has about the same seam, and the window's edge, 3 % off, would win by
@@ -245,13 +249,14 @@ void splice_loop(const SignalView& s, const Normalization& norm, double period, 
       // near zero and wins regardless.
       const double off = (li * h / (n_p * period) - 1.0) / 0.01;
       const double prior = 1.0 + off * off;
-      for (int si = 0; si + li + quarter < ng; si += std::max(1, quarter / 4)) {
+      for (int si = 0; si + li + span < ng; si += std::max(1, span / 4)) {
         // Prefer longer windows slightly: they hold more of the demonstration.
         const double seam = seam_of(si, li) * (1.0 + 0.02 * (periods - n_p)) * prior;
         if (seam < best) {
           best = seam;
           best_si = si;
           best_li = li;
+          best_span = span;
         }
       }
     }
@@ -263,7 +268,8 @@ void splice_loop(const SignalView& s, const Normalization& norm, double period, 
     // quadratic in the length near its minimum: take the vertex of the parabola through the
     // best length and its two neighbours.
     double offset = 0.0;
-    if (best_li > 1 && best_si + best_li + 1 + quarter < ng) {
+    span = best_span;
+    if (best_li > 1 && best_si + best_li + 1 + span < ng) {
       const double sm = seam_of(best_si, best_li - 1), s0 = seam_of(best_si, best_li),
                    sp = seam_of(best_si, best_li + 1);
       const double curvature = sm - 2.0 * s0 + sp;
@@ -537,7 +543,12 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
     // Round 0 knows no period yet and its oscillators may still be moving: a short tail only.
     const double period_guess = round == 0 ? estimate.period : kTwoPi / fundamental_prev;
     const double short_tail = std::min(0.25 * round_time, std::max(3.0 * period_guess, 1.0));
-    const double tail = round == 0 ? short_tail : std::max(short_tail, std::min(loop_length, 0.5 * round_time));
+    // A short loop (a few periods of a 2-5 s recording) is read over as many whole passes as
+    // make up o.min_read_time, at most half the round: the amplitudes wander on the time scale
+    // of the learning rate (seconds), and one 2 s pass does not average that out.
+    const double passes = std::max(1.0, std::min(std::ceil(o.min_read_time / loop_length),
+                                                 std::floor(0.5 * round_time / loop_length)));
+    const double tail = round == 0 ? short_tail : std::max(short_tail, passes * loop_length);
     const double spacing = std::min(period_guess / 16.0, short_tail / 32.0);
     const int chunks = std::clamp(static_cast<int>(std::ceil(tail / spacing)), 32, 16384);
     // Whole steps only, so that the learner's clock and the replay stay together.

@@ -77,6 +77,9 @@ struct RslOptions {
   /// taken as n periods of the loop exactly (the loop's mean tempo rather than the local one at
   /// the end of the round).
   double loop_snap = 0.2;
+  /// From round 1 the pattern is read over whole passes of the loop lasting at least this long
+  /// (simulated s; at most half the round).
+  double min_read_time = 10.0;
   int reference_channel = -1;        ///< -1: chosen from the data
   unsigned seed = 0;                 ///< start phases of the round-0 oscillators
   double record_interval = 0.1;      ///< history record interval (s); <= 0 none
