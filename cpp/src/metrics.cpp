@@ -116,15 +116,19 @@ PeriodEstimate estimate_period(const SignalView& s, const PeriodOptions& o) {
     for (int i : pk) best = std::max(best, rc[static_cast<size_t>(i)]);
     weight[c] = motion[c] * best * best;
   }
-  if (!(weight.sum() > 0.0)) {
-    e.reason = "no joint's motion repeats itself within the band";
-    return e;
-  }
+  // When no joint repeats itself, the joints are combined by their motion alone: the curve then
+  // shows why nothing was found (a report plots it).
+  const bool repeats = weight.sum() > 0.0;
+  if (!repeats) weight = motion;
   std::vector<double> comb(static_cast<size_t>(lags), 0.0);
   for (int c : active)
     for (int L = 0; L < lags; ++L) comb[static_cast<size_t>(L)] += weight[c] * r[static_cast<size_t>(c)][static_cast<size_t>(L)];
   for (double& v : comb) v /= weight.sum();
   e.acf = comb;
+  if (!repeats) {
+    e.reason = "no joint's motion repeats itself within the band";
+    return e;
+  }
   // The period: among the lags that hold two periods first; only when nothing repeats there,
   // among longer lags (a rhythm too slow for the recording).
   int chosen = -1;

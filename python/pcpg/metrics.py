@@ -44,7 +44,10 @@ class PeriodEstimate:
         How much each channel carries the rhythm: share of the motion times its periodicity
         squared, largest 1.
     lags, acf : ndarray, shape (L,)
-        The combined autocorrelation against lag (s), for plots.
+        The combined autocorrelation against lag (s), for plots, up to the longest lag examined
+        (at most the band's longest period and three quarters of the recording). Also when no
+        period is found (the joints then weighted by their motion alone, so the curve shows why);
+        empty only when every channel is constant or the recording is too short for the band.
     reason : str
         Why nothing was found ("" when found).
     """

@@ -53,7 +53,9 @@ struct PeriodEstimate {
   /// Per channel: share of the motion times its periodicity squared (clamped at 0), largest = 1;
   /// how much the channel carries the rhythm (0 for constant channels or without a period).
   std::vector<double> channel_weight;
-  /// The combined autocorrelation on the grid: lag_step s apart from lag 0.
+  /// The combined autocorrelation on the grid: lag_step s apart from lag 0, up to the longest lag
+  /// examined. Also when nothing repeats (the joints then weighted by their motion alone); empty
+  /// only when the signal is invalid, constant, or too short for the band.
   std::vector<double> acf;
   double lag_step = 0.0;  ///< s
   /// Why nothing was found (empty when found).
