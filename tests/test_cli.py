@@ -9,6 +9,7 @@ from __future__ import annotations
 import io
 import json
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -458,8 +459,68 @@ def test_learn_with_a_report(work, recording):
     out, rep = work / "reported.json", work / "learn-report"
     r = run("learn", recording[0], "--arms", "left", "--joints", "ShoulderPitch,ElbowRoll", "--report", rep, "-o", out)
     assert r.returncode == 0, r.stderr
-    assert {"report.html", "fig_demonstration.png", "fig_learning.png"} <= _listing(rep)
+    assert {"report.html", "fig_demonstration.png", "fig_learning.png", "fig_period.png"} <= _listing(rep)
     assert f"report: {rep / 'report.html'}" in r.stdout
+    assert "The rhythm in the recording" in (rep / "report.html").read_text(encoding="utf-8")
+
+
+def _waving_table(path, duration, period=1.1):
+    """The left arm waving (ShoulderPitch and ElbowRoll) for ``duration`` s."""
+    t = np.arange(0.0, duration, 1 / 30.0)
+    _angle_table(path, np.stack([0.8 + 0.4 * np.sin(2 * np.pi * t / period),
+                                 -1.0 + 0.3 * np.cos(2 * np.pi * t / period)], axis=1))
+
+
+def _single_raise_table(path):
+    """The left arm raised once and held up: no rhythm."""
+    t = np.arange(0.0, 6.0, 1 / 30.0)
+    s = np.clip((t - 1.5) / 2.0, 0.0, 1.0)
+    s = s * s * (3 - 2 * s)
+    _angle_table(path, np.stack([1.4 - 1.6 * s, -1.0 + 0.4 * s], axis=1))
+
+
+@pytest.mark.parametrize("kind, write, words", [
+    ("raise", _single_raise_table, "no periodic component found"),
+    ("one-period", lambda p: _waving_table(p, 1.2), "no periodic component found"),
+    ("too-short", lambda p: _waving_table(p, 1.9), "holds only"),
+])
+def test_a_failed_learn_with_a_report_explains_why(work, kind, write, words):
+    import base64
+    import html as _html
+
+    rec, out, rep = work / f"{kind}.csv", work / f"{kind}.json", work / f"{kind}-report"
+    write(rec)
+    r = run("learn", rec, "--report", rep, "-o", out)
+    assert r.returncode == 1
+    assert "Traceback" not in r.stderr
+    errors = [ln for ln in r.stderr.splitlines() if "error" in ln]
+    assert len(errors) == 1 and errors[0].startswith(f"pcpg learn: error: {rec}: ") and words in errors[0]
+    assert r.stdout.splitlines() == [f"report: {rep / 'report.html'} (why learning failed)"]
+    assert not out.exists(), "a pattern was written"
+    assert _listing(rep) == {"report.html", "report.json", "fig_recording.png", "fig_period.png"}
+    assert not [n for n in _listing(work) if n.startswith(f".{kind}")], "temporary files left behind"
+    page = (rep / "report.html").read_text(encoding="utf-8")
+    reason = errors[0].split(f"{rec}: ", 1)[1]
+    text = _html.unescape(page)
+    assert reason in text and text.index(reason) < text.index("Key numbers")
+    assert 'alt="autocorrelation of the demonstration with the period estimate"' in page
+    embedded = [base64.b64decode(m) for m in re.findall(r'src="data:image/png;base64,([A-Za-z0-9+/=]+)"', page)]
+    assert (rep / "fig_period.png").read_bytes() in embedded
+    assert json.loads((rep / "report.json").read_text())["failed"] is True
+
+
+def test_a_failed_learn_replaces_an_earlier_report(work, recording):
+    rep = work / "again-report"
+    r = run("learn", recording[0], "--arms", "left", "--joints", "ShoulderPitch", "--report", rep,
+            "-o", work / "again.json")
+    assert r.returncode == 0, r.stderr
+    rec = work / "again-raise.csv"
+    _single_raise_table(rec)
+    r = run("learn", rec, "--report", rep, "-o", work / "again.json", "--quiet")
+    assert r.returncode == 1 and r.stdout == ""
+    assert r.stderr.strip().splitlines() == [r.stderr.strip()] and r.stderr.startswith("pcpg learn: error:")
+    assert "fig_learning.png" not in _listing(rep)  # the whole directory is the failure's report
+    assert json.loads((rep / "report.json").read_text())["failed"] is True
 
 
 def test_an_existing_directory_of_other_files_is_not_replaced(work, learned):

@@ -447,6 +447,8 @@ def cmd_learn(args, console: Console) -> int:
         hint = ""
         if args.method == "rsl" and (isinstance(exc, NoRhythmError) or "periods" in str(exc)):
             hint = " (a short or irregular recording may still be learned with --method afs or --method fourier)"
+        if report_dir is not None:  # the report explains the demonstration and why it was not learned
+            _failure_report(report_dir, demo, f"{exc}{hint}", args, console)
         raise type(exc)(f"{args.recording}: {exc}{hint}") from None
     console.detail(f"options: {json.dumps(result.options, default=str)}")
     html = None
@@ -465,6 +467,24 @@ def cmd_learn(args, console: Console) -> int:
     if html is not None:
         console.result(f"report: {report_dir / html.name}")
     return EXIT_OK
+
+
+def _failure_report(report_dir: Path, demo, reason: str, args, console: Console) -> None:
+    """Write the report of a demonstration that could not be learned and say where it is. A failure
+    to write it is told on stderr and does not hide the learning error."""
+    from . import report as _report
+
+    try:
+        with atomic_directory(report_dir) as tmp_dir:
+            html = _report.write_failure_report(tmp_dir, demonstration=demo, reason=reason,
+                                                band=args.band or (0.2, 5.0), method=args.method,
+                                                title=f"pcpg: learning {Path(args.recording).name} failed")
+    except Exception as exc:  # noqa: BLE001 - the learning error is the one to report
+        if console.verbose:
+            traceback.print_exc(file=console.err)
+        console.info(f"{_PROG} learn: the report could not be written: {type(exc).__name__}: {_one_line(str(exc))}")
+        return
+    console.result(f"report: {report_dir / html.name} (why learning failed)")
 
 
 def pattern_summary(pattern, path: str | None = None) -> dict:

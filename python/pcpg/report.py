@@ -13,7 +13,16 @@ Pictures (file names in the output directory):
                            oscillators and fundamental round by round
 ``fig_tracking.png``       the robot's commanded against its simulated joint angles
 ``fig_drum.png``           the drum hits of both sticks against the beat, and their timing error
+``fig_period.png``         the recording's autocorrelation with the period estimate that starts
+                           round 0 of repeated suggestion learning (and the learned period)
 ``report.json``            the key numbers of the report's table
+
+When learning fails, :func:`write_failure_report` writes a page of the same style that explains
+the demonstration and why: the failure's reason at the top, every moving joint of the whole
+demonstration with the part the loader kept (``fig_recording.png``), and the period estimate
+(``fig_period.png``). Joints whose demonstration is constant (WristYaw, which a skeleton cannot
+see and the retargeting holds at 0) are listed as held and not plotted, here and in
+``fig_demonstration.png``.
 """
 
 from __future__ import annotations
@@ -29,7 +38,9 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-__all__ = ["write_report", "key_numbers", "observations", "plot_overview", "plot_demonstration", "plot_learning", "plot_tracking", "plot_drum"]
+__all__ = ["write_report", "write_failure_report", "key_numbers", "observations", "held_joints", "period_estimate",
+           "plot_overview", "plot_demonstration", "plot_learning", "plot_tracking", "plot_drum", "plot_period",
+           "plot_recording"]
 
 _LEFT = "#1f77b4"
 _RIGHT = "#d62728"
@@ -95,13 +106,16 @@ def align_pattern(pattern, time, values, channels=None, candidates: int = 720) -
 def plot_demonstration(demo, pattern, path, periods: float = 6.0, max_window: float = 8.0,
                        channel_error: Mapping[str, float] | None = None):
     """Each joint (deg) of the demonstration and of the learned pattern over a few periods in the
-    middle of the recording.
+    middle of the recording; joints whose demonstration is constant (:func:`held_joints`) are left
+    out.
 
     The pattern is played from the phase that best matches the window; the title of each joint
     gives the RMS difference over the window (and the learner's waveform error of that joint,
     ``channel_error``, when given). Returns the path.
     """
+    held = set(held_joints(demo))
     names = [n for n in pattern.channel_names if n in demo.joint_names]
+    names = [n for n in names if n not in held] or names  # a constant joint would be a flat line
     idx = [demo.joint_names.index(n) for n in names]
     window = min(periods * pattern.period, max_window, demo.duration)
     mid = 0.5 * (demo.time[0] + demo.time[-1])
@@ -448,6 +462,189 @@ def plot_overview(demo, pattern, sim, path, joint: str | None = None, dpi: int =
     return Path(path)
 
 
+def held_joints(demo, tol: float = 1e-6) -> list[str]:
+    """Joints whose demonstration is constant (standard deviation at most ``tol`` rad): WristYaw,
+    which the retargeting holds at 0 (not observable from skeleton points), or a joint that did
+    not move. The report lists them instead of drawing flat lines."""
+    a = np.asarray(demo.angles, float)
+    if a.ndim != 2 or a.shape[0] == 0:
+        return []
+    return [n for n, sd in zip(demo.joint_names, a.std(axis=0)) if not sd > tol]
+
+
+def period_estimate(demo, band=(0.2, 5.0), names: Sequence[str] | None = None):
+    """:func:`pcpg.metrics.estimate_period` of the demonstration's joints ``names`` (default all),
+    or None when the samples cannot be examined (the reason is then in the learner's error)."""
+    from .errors import LearningError
+    from .metrics import estimate_period
+
+    names = list(demo.joint_names) if names is None else [n for n in names if n in demo.joint_names]
+    if not names or demo.n_frames < 2:
+        return None
+    idx = [demo.joint_names.index(n) for n in names]
+    try:
+        return estimate_period(demo.time, np.asarray(demo.angles, float)[:, idx], band)
+    except LearningError:
+        return None
+
+
+def _band(options) -> tuple[float, float]:
+    band = options.get("band") if isinstance(options, Mapping) else None
+    try:
+        lo, hi = (float(b) for b in band)
+        return lo, hi
+    except (TypeError, ValueError):
+        return 0.2, 5.0
+
+
+def plot_period(estimate, path, names: Sequence[str] = (), *, band=(0.2, 5.0), learned_period: float | None = None,
+                held: Sequence[str] = (), reason: str = ""):
+    """The demonstration's autocorrelation against lag (s), as :func:`pcpg.metrics.estimate_period`
+    combines it, with the period estimate (where round 0 of repeated suggestion learning starts),
+    its multiples, the learned period (``learned_period``, when given), the lags outside ``band``
+    (Hz) and the two-periods limit (lag = duration / 2: a longer period does not repeat twice in
+    the recording). Beside it, when a period was found, how much each joint of ``names`` (the
+    estimate's channels) carries the rhythm; ``held`` joints are left out. Returns the path."""
+    e = estimate
+    lags = np.asarray(e.lags, float) if e is not None else np.empty(0)
+    acf = np.asarray(e.acf, float) if e is not None else np.empty(0)
+    shown = [i for i, n in enumerate(names) if n not in set(held)]
+    side = e is not None and e.found and bool(shown) and len(e.channel_weight) == len(names)
+    fig = _figure(11, 5.0)
+    if side:
+        gs = fig.add_gridspec(1, 2, width_ratios=(2.7, 1.0), wspace=0.42)
+        ax, aw = fig.add_subplot(gs[0]), fig.add_subplot(gs[1])
+    else:
+        ax, aw = fig.add_subplot(1, 1, 1), None
+    lo_hz, hi_hz = (float(b) for b in band)
+    if acf.size > 1:
+        top = float(lags[-1])
+        ax.axvspan(0.0, min(1.0 / hi_hz, top), color="0.9", lw=0, label=f"outside the band {lo_hz:g}-{hi_hz:g} Hz")
+        if 1.0 / lo_hz < top:
+            ax.axvspan(1.0 / lo_hz, top, color="0.9", lw=0)
+        half = 0.5 * e.duration
+        if half < top:
+            ax.axvspan(half, top, color="#f6d5cf", alpha=0.6, lw=0)
+        ax.axvline(half, color="#c0392b", ls="--", lw=1.2,
+                   label=f"two-periods limit (duration / 2 = {half:.2f} s"
+                         + ("; beyond the lags examined" if half >= top else "") + "): beyond it, fewer than two periods")
+        ax.axhline(0.0, color="0.5", lw=0.6)
+        ax.plot(lags, acf, color=_DEMO, lw=1.6, label="autocorrelation of the demonstration")
+        if e.found:
+            p = float(e.period)
+            for k in range(2, int(top / p) + 1):
+                ax.axvline(k * p, color="#ff7f0e", lw=0.8, ls=":", alpha=0.9)
+            ax.axvline(p, color="#ff7f0e", lw=2.0, label=f"period estimate {p:.3f} s ({1 / p:.3f} Hz), "
+                                                           f"strength {e.strength:.2f}")
+            ax.plot([p], [e.strength], "o", color="#ff7f0e", ms=6, zorder=5)
+        if learned_period:
+            ax.axvline(float(learned_period), color="#2ca02c", lw=1.5, ls="-.",
+                       label=f"learned period {float(learned_period):.3f} s ({1 / float(learned_period):.3f} Hz)")
+        ax.set_xlim(0.0, top)
+        ax.set_ylim(min(-1.05, float(np.min(acf)) - 0.05), max(1.1, float(np.max(acf)) + 0.05))
+        ax.legend(fontsize=7.5, loc="upper left", bbox_to_anchor=(0.0, -0.16), ncol=2, frameon=False)
+    else:
+        why = (e.reason if e is not None and e.reason else reason) or "the demonstration cannot be examined"
+        ax.text(0.5, 0.5, "no autocorrelation to show:\n" + why, ha="center", va="center", fontsize=10,
+                transform=ax.transAxes, wrap=True)
+        ax.set_xticks([])
+        ax.set_yticks([])
+    ax.set_xlabel("lag (s)", fontsize=9)
+    ax.set_ylabel("autocorrelation", fontsize=9)
+    ax.tick_params(labelsize=8)
+    ax.grid(alpha=0.25)
+    if aw is not None:
+        w = np.asarray(e.channel_weight, float)[shown]
+        rp = np.asarray(e.channel_periodicity, float)[shown]
+        labels = [names[i] for i in shown]
+        y = np.arange(len(shown))[::-1]
+        aw.barh(y, w, color=[_side_color(n) for n in labels], alpha=0.8)
+        for yy, ww, r in zip(y, w, rp):
+            aw.text(min(ww, 1.0) + 0.02, yy, f"r = {r:.2f}", va="center", fontsize=7)
+        aw.set_yticks(y)
+        aw.set_yticklabels(labels, fontsize=7)
+        aw.set_xlim(0.0, 1.35)
+        aw.set_xlabel("weight (r: own autocorrelation at the period)", fontsize=8)
+        aw.tick_params(axis="x", labelsize=7)
+        aw.set_title("how much each joint carries the rhythm", fontsize=9)
+        aw.grid(axis="x", alpha=0.25)
+    if e is not None and e.found:
+        title = (f"Period of the demonstration from its autocorrelation: {e.period:.3f} s, {e.cycles:.1f} periods "
+                 f"in {e.duration:.1f} s, {100 * e.share:.0f} % of the motion repeats")
+    else:
+        title = "No period found in the demonstration" + (f" ({e.duration:.1f} s)" if e is not None and e.duration else "")
+    fig.suptitle(title, fontsize=11, x=0.02, ha="left")
+    fig.subplots_adjust(left=0.07, right=0.97, top=0.86, bottom=0.25)
+    fig.savefig(path)
+    return Path(path)
+
+
+def _recording_axis(demo) -> tuple[float, float, float, str]:
+    """(offset of the demonstration's time in the recording, trimmed seconds at the start, at the
+    end, the rhythm detection's reason) from ``demo.cleaning``."""
+    c = demo.cleaning or {}
+    seg = c.get("segment") or (0.0, 0.0)
+    rhythm = c.get("rhythm") or {}
+    start = float(seg[0]) if _finite(seg[0]) else 0.0
+    trim0 = float(rhythm.get("trimmed_start_s") or 0.0)
+    trim1 = float(rhythm.get("trimmed_end_s") or 0.0)
+    return start, trim0, trim1, str(rhythm.get("reason") or "")
+
+
+def plot_recording(demo, path, held: Sequence[str] | None = None, estimate=None):
+    """Every moving joint (deg) of the whole demonstration against the recording's time, with the
+    parts the loader trimmed (rest, raising and lowering the arms) shaded; ``held`` joints
+    (default :func:`held_joints`) are left out. Returns the path."""
+    held = held_joints(demo) if held is None else list(held)
+    names = [n for n in demo.joint_names if n not in held] or list(demo.joint_names)
+    start, trim0, trim1, _ = _recording_axis(demo)
+    t = np.asarray(demo.time, float) + start
+    clipped = (demo.cleaning or {}).get("clipped") or {}
+    weight = {}
+    if estimate is not None and estimate.found and len(estimate.channel_weight) == len(demo.joint_names):
+        weight = dict(zip(demo.joint_names, estimate.channel_weight))
+    fig = _figure(11, 1.6 * _grid(names)[0] + 1.4)
+    axes, pos, rows = _subplots(fig, names)
+    for name in names:
+        ax = axes[pos[name]]
+        x = np.degrees(np.asarray(demo[name], float))
+        if trim0 > 0:
+            ax.axvspan(start - trim0, start, color="0.88", lw=0, label="trimmed by the loader")
+        if trim1 > 0:
+            ax.axvspan(t[-1], t[-1] + trim1, color="0.88", lw=0, label="trimmed by the loader" if trim0 <= 0 else None)
+        ax.plot(t, x, "-", color=_side_color(name), lw=1.2, label="kept: cleaned, retargeted")
+        title = f"{name}   range {float(np.ptp(x)):.1f} deg"
+        if clipped.get(name):
+            title += f", {int(clipped[name])} samples clipped to NAO's limits"
+        if name in weight:
+            title += f", carries the rhythm {weight[name]:.2f}"
+        ax.set_title(title, fontsize=9)
+        ax.set_ylabel("angle (deg)", fontsize=8)
+        ax.tick_params(labelsize=7)
+        ax.grid(alpha=0.25)
+        ax.set_xlim(start - trim0, t[-1] + trim1)
+    for (r, c_), ax in np.ndenumerate(axes):
+        if ax.get_visible() and (r == rows - 1 or not axes[min(r + 1, rows - 1), c_].get_visible()):
+            ax.set_xlabel("time in the recording (s)", fontsize=8)
+            ax.tick_params(labelbottom=True)
+    handles, labels = [], []
+    for ax in axes.flat:
+        for hd, lb in zip(*ax.get_legend_handles_labels()):
+            if lb not in labels:
+                handles.append(hd)
+                labels.append(lb)
+    height = fig.get_figheight()  # inches: the title and the legend above the panels take 0.65
+    fig.legend(handles, labels, loc="upper right", bbox_to_anchor=(0.99, 1.0 - 0.32 / height), fontsize=8, ncol=2,
+               frameon=False)
+    what = f"{demo.duration:.1f} s kept, {demo.n_frames} frames at {demo.sample_rate:.1f} Hz"
+    if trim0 > 0 or trim1 > 0:
+        what += f"; {trim0:.1f} s trimmed at the start, {trim1:.1f} s at the end"
+    fig.suptitle(f"The demonstration on NAO's joints ({what})", fontsize=11, x=0.02, ha="left")
+    fig.tight_layout(rect=(0, 0, 1, 1.0 - 0.65 / height))
+    fig.savefig(path)
+    return Path(path)
+
+
 # ---------------------------------------------------------------------------------------------
 # numbers
 # ---------------------------------------------------------------------------------------------
@@ -459,8 +656,9 @@ def _finite(x) -> bool:
 
 
 def key_numbers(demonstration=None, learn_result=None, pattern=None, simulation=None, generated=None,
-                timings=None) -> list[tuple[str, str, str, Any]]:
-    """The report's table: (section, quantity, formatted value, raw value) rows."""
+                timings=None, estimate=None) -> list[tuple[str, str, str, Any]]:
+    """The report's table: (section, quantity, formatted value, raw value) rows; ``estimate``: a
+    :class:`pcpg.metrics.PeriodEstimate` of the demonstration's joints (a failure report's)."""
     rows: list[tuple[str, str, str, Any]] = []
 
     def add(section, what, text, value=None):
@@ -482,6 +680,38 @@ def key_numbers(demonstration=None, learn_result=None, pattern=None, simulation=
         if filled is not None:
             add("demonstration", "cleaning", f"{filled} point samples filled, {d.cleaning.get('dropped', 0)} frames "
                 f"trimmed, low-pass {d.cleaning.get('lowpass_hz')} Hz", filled)
+        seg = d.cleaning.get("segment")
+        if seg and len(seg) == 2 and _finite(seg[0]) and _finite(seg[1]):
+            _, trim0, trim1, why = _recording_axis(d)
+            cut = (f"{trim0:.2f} s trimmed at the start, {trim1:.2f} s at the end" if trim0 > 0 or trim1 > 0
+                   else "nothing trimmed" + (f": {why}" if why else ""))
+            add("demonstration", "kept segment", f"{float(seg[0]):.2f} to {float(seg[1]):.2f} s of the recording "
+                f"({cut})", [float(seg[0]), float(seg[1])])
+        clipped = d.cleaning.get("clipped")
+        if isinstance(clipped, Mapping):
+            excess = d.cleaning.get("max_excess_deg") or {}
+            hit = {k: int(v) for k, v in clipped.items() if v}
+            add("demonstration", "clipped to NAO's limits", ", ".join(
+                f"{k} {v} samples (up to {float(excess.get(k, float('nan'))):.1f} deg beyond)" for k, v in hit.items())
+                or "no sample", hit)
+        held = held_joints(d)
+        if held:
+            note = d.source.get("wrist_yaw") if any(n.endswith("WristYaw") for n in held) else None
+            add("demonstration", "held joints", ", ".join(held) + ": constant in the demonstration, not plotted"
+                + (f"; WristYaw: {note}" if note else ""), held)
+    if estimate is not None:
+        e = estimate
+        if e.found:
+            add("period estimate", "period", f"{e.period:.3f} s ({1 / e.period:.3f} Hz), {e.cycles:.2f} periods in "
+                f"{e.duration:.1f} s", float(e.period))
+            add("period estimate", "strength", f"{e.strength:.2f} (autocorrelation at the period; 1: repeats exactly)",
+                float(e.strength))
+            add("period estimate", "share that repeats", f"{100 * e.share:.0f} % of the motion", float(e.share))
+            if demonstration is not None and len(e.channel_weight) == len(demonstration.joint_names):
+                carriers = e.carriers(demonstration.joint_names)
+                add("period estimate", "carried by", ", ".join(carriers) or "no joint", carriers)
+        else:
+            add("period estimate", "period", "none found: " + (e.reason or "?"), None)
     p = pattern if pattern is not None else (learn_result.pattern if learn_result is not None else None)
     if p is not None:
         add("pattern", "fundamental", f"{p.fundamental:.4f} rad/s = {p.frequency_hz:.4f} Hz (period {p.period:.3f} s)",
@@ -492,6 +722,13 @@ def key_numbers(demonstration=None, learn_result=None, pattern=None, simulation=
                 (p.frequency_hz - f) / f)
         comps = sum(len(p.components(i)) for i in range(p.n_channels))
         add("pattern", "components", f"{comps} over {p.n_channels} joints, harmonics up to {p.max_harmonic}", comps)
+        est = (p.provenance or {}).get("estimate")
+        if isinstance(est, Mapping) and _finite(est.get("period")) and float(est["period"]) > 0:
+            P = float(est["period"])
+            add("learning", "first period estimate", f"{P:.3f} s ({1 / P:.3f} Hz) from the recording's "
+                f"autocorrelation, strength {float(est.get('strength', float('nan'))):.2f}, "
+                f"{100 * float(est.get('share', float('nan'))):.0f} % of the motion, "
+                f"{float(est.get('cycles', float('nan'))):.1f} periods: round 0 starts there", P)
     if learn_result is not None:
         r = learn_result
         if r.rounds:
@@ -500,7 +737,8 @@ def key_numbers(demonstration=None, learn_result=None, pattern=None, simulation=
                 add("learning", "waveform error", f"{float(err):.4f} (RMS over one cycle / std)", float(err))
             ce = final_round(r.rounds).get("channel_error")
             if ce and len(ce) == r.pattern.n_channels:
-                order = np.argsort(ce)
+                held = set(held_joints(demonstration)) if demonstration is not None else set()
+                order = [i for i in np.argsort(ce) if r.pattern.channel_names[i] not in held]
                 text = ", ".join(f"{r.pattern.channel_names[i]} {ce[i]:.3f}" for i in order)
                 add("learning", "waveform error per joint", text,
                     dict(zip(r.pattern.channel_names, map(float, ce))))
@@ -532,8 +770,9 @@ def key_numbers(demonstration=None, learn_result=None, pattern=None, simulation=
     return rows
 
 
-def observations(learn_result=None, pattern=None, simulation=None, generated=None) -> list[str]:
-    """Plain sentences about what stands out in the numbers (good or bad)."""
+def observations(learn_result=None, pattern=None, simulation=None, generated=None, held: Sequence[str] = ()) -> list[str]:
+    """Plain sentences about what stands out in the numbers (good or bad); ``held``: joints whose
+    demonstration is constant (their error of 0 says nothing)."""
     notes = []
     p = pattern if pattern is not None else (learn_result.pattern if learn_result is not None else None)
     if p is not None and generated and generated.get("frequency_hz"):
@@ -546,7 +785,7 @@ def observations(learn_result=None, pattern=None, simulation=None, generated=Non
         tol = learn_result.options.get("tolerance") if isinstance(learn_result.options, Mapping) else None
         err, ce = r.get("error"), r.get("channel_error")
         if _finite(err) and tol and float(err) > float(tol) and ce and len(ce) == p.n_channels:
-            order = list(np.argsort(ce)[::-1])
+            order = [i for i in np.argsort(ce)[::-1] if p.channel_names[i] not in set(held)] or list(range(len(ce)))
             worst = [f"{p.channel_names[i]} ({ce[i]:.2f})" for i in order[:2]]
             best = [f"{p.channel_names[i]} ({ce[i]:.2f})" for i in order[-2:]]
             notes.append(f"The waveform error {float(err):.3f} is above the tolerance {float(tol):g}: worst "
@@ -600,6 +839,9 @@ ul.files li { font-family: monospace; }
 ul.notes { color: #333; font-size: 0.95em; padding-left: 1.2em; }
 .top { display: flex; gap: 2em; flex-wrap: wrap; align-items: flex-start; }
 .top > div { flex: 1 1 420px; }
+.failure { border-left: 6px solid #c0392b; background: #fdecea; padding: 0.8em 1.2em; margin: 1em 0 1.5em;
+           font-size: 1.1em; }
+.failure .why { font-family: monospace; font-size: 0.95em; margin-top: 0.4em; white-space: pre-wrap; }
 """
 
 
@@ -611,6 +853,62 @@ def _img(path: Path, alt: str) -> str:
 
 def _figure_html(path: Path, alt: str, caption: str) -> str:
     return f"<figure>{_img(path, alt)}<figcaption>{caption}</figcaption></figure>"
+
+
+def _table_html(rows) -> str:
+    table = ["<table class='numbers'>"]
+    last = None
+    for section, what, text, _ in rows:
+        sec = html.escape(section) if section != last else ""
+        last = section
+        table.append(f"<tr><td class='section'>{sec}</td><th>{html.escape(what)}</th><td>{html.escape(text)}</td></tr>")
+    table.append("</table>")
+    return "\n".join(table)
+
+
+def _files_html(d: Path) -> str:
+    files = []
+    for name in sorted(os.listdir(d)):
+        if name.startswith(".") or name == "report.html":
+            continue
+        p = d / name
+        if p.is_dir():
+            inner = ", ".join(sorted(x for x in os.listdir(p) if not x.startswith(".")))
+            files.append(f"<li><a href='{html.escape(name)}/'>{html.escape(name)}/</a> ({html.escape(inner)})</li>")
+        else:
+            files.append(f"<li><a href='{html.escape(name)}'>{html.escape(name)}</a> "
+                         f"({p.stat().st_size / 1024:.0f} kB)</li>")
+    flow = ("recording &rarr; Demonstration (cleaned, retargeted onto NAO) &rarr; learn (adaptive Hopf "
+            "oscillators, repeated suggestion) &rarr; Pattern &rarr; PatternGenerator (limit cycle, 1 kHz) "
+            "&rarr; NAO in DART &rarr; metrics and pictures")
+    return "<h2>Files</h2><p class='flow'>" + flow + "</p><ul class='files'>" + "\n".join(files) + "</ul>"
+
+
+def _page(title: str, lead: str, body: str) -> str:
+    from . import __version__
+
+    stamp = time.strftime("%Y-%m-%d %H:%M")
+    return f"""<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><title>{html.escape(title)}</title>
+<meta name="viewport" content="width=device-width, initial-scale=1"><style>{_CSS}</style></head>
+<body><main>
+<h1>{html.escape(title)}</h1>
+<p class="lead">{lead}pcpg {html.escape(__version__)}, {stamp}.</p>
+{body}
+</main></body></html>
+"""
+
+
+def _period_caption(estimate) -> str:
+    found = estimate is not None and estimate.found
+    weights = ("weighted by how much it moves times the square of how well it repeats, so the joints that carry "
+               "the rhythm decide it" if found else
+               "weighted by how much it moves (no joint repeats itself, so none carries more weight)")
+    return (f"The autocorrelation of the demonstration against the lag: every moving joint's own, {weights}. "
+            "The period estimate is its first high peak within the band (grey: outside it); a longer period would "
+            "repeat fewer than two times in the recording (beyond the red dashed two-periods limit, lag = duration "
+            "/ 2)." + (" Right: how much each joint carries the rhythm (r: its own autocorrelation at the period)."
+                       if found else ""))
 
 
 def _atomic_write(path: Path, text: str) -> None:
@@ -667,6 +965,15 @@ def write_report(directory, *, demonstration=None, learn_result=None, pattern=No
     if demonstration is not None and pattern is not None:
         figures["demonstration"] = plot_demonstration(demonstration, pattern, d / "fig_demonstration.png",
                                                       channel_error=channel_error)
+    held = held_joints(demonstration) if demonstration is not None else []
+    if demonstration is not None and pattern is not None:
+        band = _band(learn_result.options if learn_result is not None else (pattern.provenance or {}).get("options"))
+        names = [n for n in pattern.channel_names if n in demonstration.joint_names]
+        estimate = period_estimate(demonstration, band, names)
+        period_caption = _period_caption(estimate)
+        if estimate is not None:
+            figures["period"] = plot_period(estimate, d / "fig_period.png", names, band=band,
+                                            learned_period=pattern.period, held=held)
     if learn_result is not None:
         figures["learning"] = plot_learning(learn_result, d / "fig_learning.png")
     if demonstration is not None and pattern is not None and simulation is not None and simulation.pad is not None:
@@ -679,20 +986,13 @@ def write_report(directory, *, demonstration=None, learn_result=None, pattern=No
     gif = sim_dir / "robot.gif"
 
     rows = key_numbers(demonstration, learn_result, pattern, simulation, generated, timings)
-    table = ["<table class='numbers'>"]
-    last = None
-    for section, what, text, _ in rows:
-        sec = html.escape(section) if section != last else ""
-        last = section
-        table.append(f"<tr><td class='section'>{sec}</td><th>{html.escape(what)}</th><td>{html.escape(text)}</td></tr>")
-    table.append("</table>")
 
     if "overview" in figures:
         sections.append(_figure_html(figures["overview"], "overview of the run",
                                      "The run at a glance: the simulated robot at a drum hit, the most moving joint "
                                      "of the demonstration against the learned pattern, and the hits against the beat."))
-    notes = observations(learn_result, pattern, simulation, generated)
-    top = ["<div class='top'>", "<div>", "<h2 style='margin-top:0.5em'>Key numbers</h2>", "\n".join(table)]
+    notes = observations(learn_result, pattern, simulation, generated, held=held)
+    top = ["<div class='top'>", "<div>", "<h2 style='margin-top:0.5em'>Key numbers</h2>", _table_html(rows)]
     if notes:
         top.append("<ul class='notes'>" + "".join(f"<li>{html.escape(n)}</li>" for n in notes) + "</ul>")
     top.append("</div>")
@@ -709,7 +1009,17 @@ def write_report(directory, *, demonstration=None, learn_result=None, pattern=No
             figures["demonstration"], "demonstration against the learned pattern",
             "Grey dots: the recording after cleaning and retargeting onto NAO's joints. Line: the learned "
             "pattern, played at its learned frequency from the phase that matches best. A constant lag "
-            "would show a frequency error; a different shape, a missed harmonic."))
+            "would show a frequency error; a different shape, a missed harmonic."
+            + (f" Held (constant in the demonstration, not shown): {html.escape(', '.join(held))}." if held else "")))
+    if "period" in figures:
+        rsl = (learn_result.options.get("method") if learn_result is not None and isinstance(learn_result.options, Mapping)
+               else (pattern.provenance or {}).get("method")) == "rsl"
+        sections.append("<h2>The rhythm in the recording</h2>" + _figure_html(
+            figures["period"], "autocorrelation of the demonstration with the period estimate",
+            period_caption + (" Round 0 of repeated suggestion learning starts from this estimate (oscillators "
+                               "at its harmonics, on a loop spliced at whole periods); the green dash-dotted line "
+                               "is the period the rounds ended with." if rsl else
+                               " The green dash-dotted line is the learned period.")))
     if "learning" in figures:
         sections.append("<h2>Learning, round by round</h2>" + _figure_html(
             figures["learning"], "oscillator frequencies and error per round",
@@ -736,36 +1046,113 @@ def write_report(directory, *, demonstration=None, learn_result=None, pattern=No
     if commands:
         sections.append("<h2>Do it step by step</h2><p>The same run with the command line, from this "
                         "directory:</p><pre>" + html.escape("\n".join(commands)) + "</pre>")
-    files = []
-    for name in sorted(os.listdir(d)):
-        if name.startswith(".") or name == "report.html":
-            continue
-        p = d / name
-        if p.is_dir():
-            inner = ", ".join(sorted(x for x in os.listdir(p) if not x.startswith(".")))
-            files.append(f"<li><a href='{html.escape(name)}/'>{html.escape(name)}/</a> ({html.escape(inner)})</li>")
-        else:
-            files.append(f"<li><a href='{html.escape(name)}'>{html.escape(name)}</a> "
-                         f"({p.stat().st_size / 1024:.0f} kB)</li>")
-    flow = ("recording &rarr; Demonstration (cleaned, retargeted onto NAO) &rarr; learn (adaptive Hopf "
-            "oscillators, repeated suggestion) &rarr; Pattern &rarr; PatternGenerator (limit cycle, 1 kHz) "
-            "&rarr; NAO in DART &rarr; metrics and pictures")
-    sections.append("<h2>Files</h2><p class='flow'>" + flow + "</p><ul class='files'>" + "\n".join(files) + "</ul>")
-    from . import __version__
-
-    body = "\n".join(sections)
-    stamp = time.strftime("%Y-%m-%d %H:%M")
+    sections.append(_files_html(d))
     lead = "Generated recording (not a real person): " if generated else ""
-    page = f"""<!DOCTYPE html>
-<html lang="en"><head><meta charset="utf-8"><title>{html.escape(title)}</title>
-<meta name="viewport" content="width=device-width, initial-scale=1"><style>{_CSS}</style></head>
-<body><main>
-<h1>{html.escape(title)}</h1>
-<p class="lead">{lead}pcpg {html.escape(__version__)}, {stamp}.</p>
-{body}
-</main></body></html>
-"""
+    page = _page(title, lead, "\n".join(sections))
     summary = {section + ": " + what: value for section, what, _, value in rows}
+    summary["notes"] = notes
+    _atomic_write(d / "report.json", json.dumps(summary, indent=2, default=str))
+    out = d / "report.html"
+    _atomic_write(out, page)
+    return out
+
+
+def failure_observations(demonstration, estimate, band=(0.2, 5.0)) -> list[str]:
+    """Plain sentences on what the period estimate says about a demonstration that could not be
+    learned (read with the failure's reason)."""
+    notes = []
+    e = estimate
+    lo, hi = (float(b) for b in band)
+    if e is None:
+        return notes
+    if not e.found:
+        if e.acf.size > 1:
+            notes.append(f"The autocorrelation has no prominent peak between {1 / hi:.2f} s and "
+                         f"{min(1 / lo, float(e.lags[-1])):.2f} s: no joint returns to where it was one period "
+                         f"earlier for a period in the band {lo:g}-{hi:g} Hz. A single movement (raising the arm, "
+                         "say) decays without returning; a rhythm slower than the recording allows looks the same.")
+        else:
+            notes.append(f"The period estimate could not be computed: {e.reason}.")
+    else:
+        if e.cycles < 2:
+            notes.append(f"The strongest repetition has a period of {e.period:.3f} s, but the {e.duration:.1f} s "
+                         f"kept hold only {e.cycles:.2f} of them (its peak lies beyond the two-periods limit); "
+                         "learning needs at least two. A longer recording of the same rhythm would do.")
+        if e.strength < 0.5:
+            notes.append(f"The repetition at {e.period:.3f} s is weak (strength {e.strength:.2f}): one period "
+                         "later the motion is only partly where it was.")
+        if e.share < 0.5:
+            notes.append(f"Only {100 * e.share:.0f} % of the motion repeats at {e.period:.3f} s; the rest drifts or "
+                         "moves once.")
+    start, trim0, trim1, why = _recording_axis(demonstration)
+    if trim0 <= 0 and trim1 <= 0 and why and why != "ok":
+        notes.append(f"The loader kept the whole recording ({why}).")
+    return notes
+
+
+def write_failure_report(directory, *, demonstration, reason: str, band=(0.2, 5.0), method: str | None = None,
+                         title: str = "pcpg: learning failed") -> Path:
+    """Write ``report.html`` (self-contained) into ``directory`` for a demonstration that could not
+    be learned: the reason at the top, the demonstration (every moving joint over the whole
+    recording, with the segment the loader kept), its period estimate
+    (:func:`pcpg.metrics.estimate_period` over ``band``, Hz, with the autocorrelation) and the key
+    numbers of the cleaning. Joints whose demonstration is constant are listed as held.
+
+    Parameters
+    ----------
+    directory : path
+        Output directory (created); ``fig_recording.png``, ``fig_period.png`` and ``report.json``
+        are written beside the HTML.
+    demonstration : pcpg.demonstration.Demonstration
+        What the learner was given.
+    reason : str
+        Why learning failed (the learner's error message).
+    band : (float, float)
+        The band of the fundamental (Hz) the learner was given.
+    method : str, optional
+        The learning method that failed.
+    title : str
+
+    Returns
+    -------
+    Path of ``report.html``.
+    """
+    d = Path(directory)
+    d.mkdir(parents=True, exist_ok=True)
+    band = tuple(float(b) for b in band)
+    held = held_joints(demonstration)
+    estimate = period_estimate(demonstration, band)
+    figures = {"period": plot_period(estimate, d / "fig_period.png", list(demonstration.joint_names), band=band,
+                                     held=held, reason=reason)}
+    moving = len(held) < len(demonstration.joint_names)
+    if moving:
+        figures["recording"] = plot_recording(demonstration, d / "fig_recording.png", held=held, estimate=estimate)
+    rows = key_numbers(demonstration, estimate=estimate)
+    if method:
+        rows.insert(0, ("learning", "method", method, method))
+    notes = failure_observations(demonstration, estimate, band)
+    sections = [
+        "<div class='failure'><strong>Learning failed: nothing was learned and no pattern was written.</strong>"
+        f"<div class='why'>{html.escape(str(reason))}</div></div>",
+        "<div class='top'><div><h2 style='margin-top:0.5em'>Key numbers</h2>" + _table_html(rows)
+        + ("<ul class='notes'>" + "".join(f"<li>{html.escape(n)}</li>" for n in notes) + "</ul>" if notes else "")
+        + "</div></div>",
+        "<h2>The rhythm the learner looked for</h2>" + _figure_html(
+            figures["period"], "autocorrelation of the demonstration with the period estimate", _period_caption(estimate)
+            + " Repeated suggestion learning starts from this estimate; without a period in the band, or with fewer "
+              "than two periods in the recording, it stops before round 0."),
+        "<h2>The demonstration</h2>" + (_figure_html(
+            figures["recording"], "the demonstration's joint angles over the whole recording",
+            "Each joint of the recording after cleaning and retargeting onto NAO (blue: left arm, red: right arm), "
+            "against the recording's time; grey: the parts the loader trimmed (rest, raising and lowering the arms)."
+            + (f" Held (constant in the demonstration, not shown): {html.escape(', '.join(held))}." if held else ""))
+            if moving else f"<p>No joint moves: every joint is constant in the demonstration (held: "
+                           f"{html.escape(', '.join(held))}).</p>"),
+        _files_html(d),
+    ]
+    page = _page(title, "", "\n".join(sections))
+    summary = {"failed": True, "reason": str(reason)}
+    summary.update({section + ": " + what: value for section, what, _, value in rows})
     summary["notes"] = notes
     _atomic_write(d / "report.json", json.dumps(summary, indent=2, default=str))
     out = d / "report.html"
