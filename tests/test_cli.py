@@ -509,6 +509,25 @@ def test_a_failed_learn_with_a_report_explains_why(work, kind, write, words):
     assert json.loads((rep / "report.json").read_text())["failed"] is True
 
 
+def test_a_report_that_cannot_be_drawn_does_not_hide_the_learning_error(work, monkeypatch, capsys):
+    from pcpg import cli, report
+
+    rec, rep = work / "broken-raise.csv", work / "broken-report"
+    _single_raise_table(rec)
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("drawing failed")
+
+    monkeypatch.setattr(report, "write_failure_report", broken)
+    code = cli.main(["learn", str(rec), "--report", str(rep), "-o", str(work / "broken.json")])
+    out, err = capsys.readouterr()
+    assert code == 1 and out == ""
+    assert "the report could not be written: RuntimeError: drawing failed" in err
+    assert err.strip().splitlines()[-1].startswith(f"pcpg learn: error: {rec}: no periodic component found")
+    assert "Traceback" not in err
+    assert not rep.exists() and not [n for n in _listing(work) if n.startswith(".broken-report")]
+
+
 def test_a_failed_learn_replaces_an_earlier_report(work, recording):
     rep = work / "again-report"
     r = run("learn", recording[0], "--arms", "left", "--joints", "ShoulderPitch", "--report", rep,

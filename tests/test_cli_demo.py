@@ -14,7 +14,7 @@ import pytest
 
 pytest.importorskip("dartpy", reason="the demo simulates NAO in DART")
 
-FIGURES = ("fig_demonstration.png", "fig_learning.png", "fig_tracking.png", "fig_drum.png")
+FIGURES = ("fig_demonstration.png", "fig_period.png", "fig_learning.png", "fig_tracking.png", "fig_drum.png")
 
 
 @pytest.fixture(scope="module")
@@ -84,7 +84,8 @@ def test_the_html_is_self_contained(demo):
     for data in pngs:
         assert base64.b64decode(data)[:8] == b"\x89PNG\r\n\x1a\n"
     assert not re.search(r'<img src="(?!data:)', html), "an image is linked, not embedded"
-    for words in ("Key numbers", "Demonstration and learned pattern", "Learning, round by round",
+    for words in ("Key numbers", "Demonstration and learned pattern", "The rhythm in the recording",
+                  "Learning, round by round",
                   "tracking", "Drum hits against the beat", "fundamental", "waveform error",
                   "Do it step by step", "pcpg learn drumming.kinect.txt"):
         assert words in html
@@ -100,6 +101,10 @@ def test_the_key_numbers(demo):
     assert abs(numbers["pattern: frequency error"]) < 0.02
     assert numbers["learning: rounds"] >= 1
     assert numbers["drum: hits"] > 0
+    # WristYaw is not learned (a skeleton cannot see it): the report lists it as held
+    assert numbers["demonstration: held joints"] == ["LWristYaw", "RWristYaw"]
+    assert "WristYaw" not in "".join(pattern.channel_names)
+    assert numbers["learning: first period estimate"] == pytest.approx(pattern.provenance["estimate"]["period"])
     metrics = json.loads((out / "simulation" / "metrics.json").read_text())["metrics"]
     assert numbers["robot: tracking error"] == pytest.approx(metrics["rms_error_deg_worst"])
     assert pattern.provenance["source"]["path"] == str(out / "drumming.kinect.txt")

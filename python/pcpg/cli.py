@@ -700,7 +700,7 @@ def cmd_demo(args, console: Console) -> int:
         t = time.perf_counter()
         timings["total before the report"] = time.perf_counter() - t_start
         html = _report.write_report(
-            tmp, demonstration=learned_demo, learn_result=result, pattern=result.pattern, simulation=sim,
+            tmp, demonstration=demo, learn_result=result, pattern=result.pattern, simulation=sim,
             simulation_dir="simulation", recording=rec.name, generated=meta, timings=timings,
             commands=[f"pcpg learn {rec.name} --joints {','.join(moving)} -o pattern.json",
                       "pcpg inspect pattern.json",
@@ -789,7 +789,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", default="pattern.json", metavar="PATTERN.json",
                    help="pattern file to write (default: pattern.json)")
     p.add_argument("--report", metavar="DIR",
-                   help="also write an HTML report (demonstration vs pattern, learning rounds) into DIR")
+                   help="also write an HTML report (demonstration vs pattern, period estimate, learning rounds) "
+                        "into DIR; when learning fails, a report of the demonstration and why")
 
     try:
         from . import batch
