@@ -535,11 +535,13 @@ def test_a_failed_learn_replaces_an_earlier_report(work, recording):
     assert r.returncode == 0, r.stderr
     rec = work / "again-raise.csv"
     _single_raise_table(rec)
-    r = run("learn", rec, "--report", rep, "-o", work / "again.json", "--quiet")
+    r = run("learn", rec, "--report", rep, "-o", work / "again.json", "--quiet", "--band", "0.5,3")
     assert r.returncode == 1 and r.stdout == ""
     assert r.stderr.strip().splitlines() == [r.stderr.strip()] and r.stderr.startswith("pcpg learn: error:")
     assert "fig_learning.png" not in _listing(rep)  # the whole directory is the failure's report
-    assert json.loads((rep / "report.json").read_text())["failed"] is True
+    numbers = json.loads((rep / "report.json").read_text())
+    assert numbers["failed"] is True
+    assert numbers["learning: band of the fundamental"] == [0.5, 3.0]  # the band the learner was given
 
 
 def test_an_existing_directory_of_other_files_is_not_replaced(work, learned):

@@ -473,11 +473,12 @@ def _failure_report(report_dir: Path, demo, reason: str, args, console: Console)
     """Write the report of a demonstration that could not be learned and say where it is. A failure
     to write it is told on stderr and does not hide the learning error."""
     from . import report as _report
+    from .learning import DEFAULT_BAND_HZ
 
     try:
         with atomic_directory(report_dir) as tmp_dir:
             html = _report.write_failure_report(tmp_dir, demonstration=demo, reason=reason,
-                                                band=args.band or (0.2, 5.0), method=args.method,
+                                                band=args.band or DEFAULT_BAND_HZ, method=args.method,
                                                 title=f"pcpg: learning {Path(args.recording).name} failed")
     except Exception as exc:  # noqa: BLE001 - the learning error is the one to report
         if console.verbose:

@@ -1128,8 +1128,9 @@ def write_failure_report(directory, *, demonstration, reason: str, band=(0.2, 5.
     if moving:
         figures["recording"] = plot_recording(demonstration, d / "fig_recording.png", held=held, estimate=estimate)
     rows = key_numbers(demonstration, estimate=estimate)
-    if method:
-        rows.insert(0, ("learning", "method", method, method))
+    rows[:0] = [("learning", "method", method, method)] if method else []
+    rows.insert(1 if method else 0, ("learning", "band of the fundamental", f"{band[0]:g} to {band[1]:g} Hz",
+                                     list(band)))
     notes = failure_observations(demonstration, estimate, band)
     sections = [
         "<div class='failure'><strong>Learning failed: nothing was learned and no pattern was written.</strong>"
