@@ -250,8 +250,10 @@ void splice_loop(const SignalView& s, const Normalization& norm, double period, 
       const double off = (li * h / (n_p * period) - 1.0) / 0.01;
       const double prior = 1.0 + off * off;
       for (int si = 0; si + li + span < ng; si += std::max(1, span / 4)) {
-        // Prefer longer windows slightly: they hold more of the demonstration.
-        const double seam = seam_of(si, li) * (1.0 + 0.02 * (periods - n_p)) * prior;
+        // Prefer longer windows: they hold more of the demonstration (a loop of two of a
+        // recording's three periods leaves a third of it unlearned).
+        const double longer = static_cast<double>(periods) / n_p;
+        const double seam = seam_of(si, li) * longer * longer * prior;
         if (seam < best) {
           best = seam;
           best_si = si;
