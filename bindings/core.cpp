@@ -146,7 +146,9 @@ PYBIND11_MODULE(_core, m) {
       .def_readwrite("min_prominence", &pcpg::PeriodOptions::min_prominence)
       .def_readwrite("near_highest", &pcpg::PeriodOptions::near_highest)
       .def_readwrite("max_lag_fraction", &pcpg::PeriodOptions::max_lag_fraction)
-      .def_readwrite("points_per_fastest_period", &pcpg::PeriodOptions::points_per_fastest_period);
+      .def_readwrite("points_per_fastest_period", &pcpg::PeriodOptions::points_per_fastest_period)
+      .def_readwrite("refine_range", &pcpg::PeriodOptions::refine_range)
+      .def_readwrite("fit_harmonics", &pcpg::PeriodOptions::fit_harmonics);
 
   py::class_<pcpg::PeriodEstimate>(m, "PeriodEstimate")
       .def_readonly("found", &pcpg::PeriodEstimate::found)

@@ -4,6 +4,9 @@
 #include <cmath>
 #include <sstream>
 
+#include <Eigen/Cholesky>
+
+#include "golden.hpp"
 #include "pcpg/math.hpp"
 #include "tempo.hpp"
 
@@ -52,6 +55,32 @@ double repeat_quality(const std::vector<double>& a, double lag) {
   for (int i = 1; i <= top; ++i) low = std::min(low, a[static_cast<size_t>(i)]);
   const double v = at_lag(a, lag);
   return std::clamp(v, 0.0, 1.0) * std::clamp(v - low, 0.0, 1.0);
+}
+
+/// Sum over channels (weighted) of the residual of a least-squares fit of `harmonics` harmonics
+/// of w (and a constant) to the rows of g, sampled every h seconds.
+double fit_residual(const Eigen::MatrixXd& g, const Eigen::VectorXd& weight, double h, double w, int harmonics) {
+  const int n = static_cast<int>(g.cols());
+  const int m = 2 * harmonics + 1;
+  Eigen::MatrixXd a(n, m);
+  for (int j = 0; j < n; ++j) {
+    a(j, 0) = 1.0;
+    for (int k = 1; k <= harmonics; ++k) {
+      a(j, 2 * k - 1) = std::cos(k * w * j * h);
+      a(j, 2 * k) = std::sin(k * w * j * h);
+    }
+  }
+  Eigen::MatrixXd gram = a.transpose() * a;
+  gram.diagonal().array() += 1e-12 * gram.trace() / m;
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(gram);
+  double total = 0.0;
+  for (Eigen::Index c = 0; c < g.rows(); ++c) {
+    if (!(weight[c] > 0.0)) continue;
+    const Eigen::VectorXd y = g.row(c).transpose();
+    const Eigen::VectorXd b = a.transpose() * y;
+    total += weight[c] * std::max(0.0, y.squaredNorm() - b.dot(ldlt.solve(b)));
+  }
+  return total;
 }
 
 }  // namespace
@@ -160,7 +189,46 @@ PeriodEstimate estimate_period(const SignalView& s, const PeriodOptions& o) {
     e.reason = "the motion does not repeat itself within the band";
     return e;
   }
-  const double lag = refine(comb, chosen);
+  double lag = refine(comb, chosen);
+  // The autocorrelation's peak is good to a fraction of a grid step over a few periods; the
+  // period is refined by the frequency whose least-squares Fourier fit leaves the smallest
+  // residual over the whole recording (within refine_range of the peak), the joints weighted by
+  // how much they carry the rhythm there. A short recording gains most: its peak is broad.
+  if (o.refine_range > 0.0 && o.fit_harmonics >= 1) {
+    Eigen::VectorXd fit_weight = Eigen::VectorXd::Zero(C);
+    for (int c : active) {
+      const double q = repeat_quality(r[static_cast<size_t>(c)], lag);
+      fit_weight[c] = motion[c] * q * q;
+    }
+    // At most ~8192 samples: a long recording is decimated for the fit.
+    const int stride = std::max(1, (n + 8191) / 8192);
+    const Eigen::Index kept = (n + stride - 1) / stride;
+    Eigen::MatrixXd sub(C, kept);
+    for (Eigen::Index j = 0; j < kept; ++j) sub.col(j) = g.col(j * stride);
+    const double hs = h * stride;
+    const double w0 = kTwoPi / (lag * h);
+    const int harmonics = std::clamp(static_cast<int>(std::floor(0.9 * kPi / (hs * w0 * (1.0 + o.refine_range)))), 1,
+                                     o.fit_harmonics);
+    const int points = 61;
+    double best_w = w0, best_cost = 1e300;
+    std::vector<double> grid(points), cost(points);
+    for (int i = 0; i < points; ++i) {
+      grid[static_cast<size_t>(i)] = w0 * (1.0 - o.refine_range + 2.0 * o.refine_range * i / (points - 1));
+      cost[static_cast<size_t>(i)] = fit_residual(sub, fit_weight, hs, grid[static_cast<size_t>(i)], harmonics);
+      if (cost[static_cast<size_t>(i)] < best_cost) {
+        best_cost = cost[static_cast<size_t>(i)];
+        best_w = grid[static_cast<size_t>(i)];
+      }
+    }
+    const int i = static_cast<int>(std::find(grid.begin(), grid.end(), best_w) - grid.begin());
+    // A minimum at the edge of the range is no refinement: the fit prefers another period.
+    if (i > 0 && i < points - 1) {
+      const double w = detail::golden_section_min(
+          [&](double ww) { return fit_residual(sub, fit_weight, hs, ww, harmonics); },
+          grid[static_cast<size_t>(i - 1)], grid[static_cast<size_t>(i + 1)], 1e-9 * w0);
+      lag = kTwoPi / w / h;
+    }
+  }
   e.found = true;
   e.period = lag * h;
   e.cycles = D / e.period;

@@ -16,7 +16,8 @@
 // cannot outvote the ones that do. The period is the first peak of the combined autocorrelation
 // that reaches `near_highest` of the highest one (a multiple of the period repeats as well as the
 // period; a signal without energy at its fundamental still peaks at its true period), refined by
-// a parabola through the peak and its neighbours.
+// a parabola through the peak and its neighbours, then by the frequency whose least-squares
+// Fourier fit of the whole recording leaves the smallest residual (within refine_range).
 #pragma once
 
 #include <string>
@@ -41,6 +42,11 @@ struct PeriodOptions {
   /// The grid: at most this many points per period of band_high (and never finer than the
   /// recording's own mean sampling interval).
   double points_per_fastest_period = 16.0;
+  /// The autocorrelation's period is refined by least squares within this fraction of it
+  /// (0: not refined) ...
+  double refine_range = 0.03;
+  /// ... with a Fourier fit of this many harmonics (fewer when the grid cannot hold them).
+  int fit_harmonics = 10;
 };
 
 /// What estimate_period found. A period is reported whenever the combined autocorrelation has a
