@@ -250,13 +250,12 @@ def _harmonics_for(w, rate, harmonics):
     return int(max(1, min(harmonics, math.floor(0.9 * nyquist / w))))
 
 
-def estimate_period(time, signals, band=DEFAULT_BAND_HZ, *, harmonics: int = 10, min_periodicity: float = 0.3):
-    """Period (s) of a recording: the project's autocorrelation estimate, refined by least squares.
+def estimate_period(time, signals, band=DEFAULT_BAND_HZ, *, min_periodicity: float = 0.3):
+    """Period (s) of a recording: the project's estimate, :func:`pcpg.metrics.estimate_period`.
 
-    The estimate is :func:`pcpg.metrics.estimate_period` (the same one that starts repeated
-    suggestion learning); it is refined by the frequency that minimises the residual of a
-    least-squares Fourier fit of ``harmonics`` harmonics (a grid over +-3 %, then a bounded scalar
-    search), the channels weighted by how much they carry the rhythm.
+    The same estimate starts repeated suggestion learning: an autocorrelation peak refined by the
+    frequency whose least-squares Fourier fit of the whole recording leaves the smallest residual
+    (``pcpg/metrics.hpp``). Here it is judged for the Fourier baseline.
 
     Parameters
     ----------
@@ -279,8 +278,6 @@ def estimate_period(time, signals, band=DEFAULT_BAND_HZ, *, harmonics: int = 10,
     LearningError
         When the recording holds fewer than two periods of its strongest repetition.
     """
-    from scipy.optimize import minimize_scalar
-
     from .metrics import estimate_period as _estimate
 
     t = np.asarray(time, dtype=float)
@@ -301,25 +298,7 @@ def estimate_period(time, signals, band=DEFAULT_BAND_HZ, *, harmonics: int = 10,
         raise NoRhythmError(f"no periodic component found: the strongest repetition ({estimate.period:.3g} s) "
                             f"resembles itself one period later by only {100 * max(0.0, estimate.strength):.0f} % "
                             f"(< {100 * min_periodicity:.0f} %)")
-    x = (x - x.mean(axis=0)) / x.std(axis=0) * np.sqrt(estimate.channel_weight)
-    dt = float(np.median(np.diff(t)))
-    lag = estimate.period
-    periodicity = float(estimate.strength)
-
-    w0 = 2 * np.pi / lag
-    rate = 1.0 / dt
-    tt = t - t[0]
-
-    def cost(w):
-        return _residual(tt, x, w, _harmonics_for(w0, rate, harmonics))[0]
-
-    grid = w0 * np.linspace(0.97, 1.03, 121)
-    costs = np.array([cost(w) for w in grid])
-    i = int(np.argmin(costs))
-    lo, hi = grid[max(0, i - 1)], grid[min(grid.size - 1, i + 1)]
-    res = minimize_scalar(cost, bounds=(lo, hi), method="bounded", options={"xatol": 1e-9 * w0})
-    w = float(res.x) if res.fun <= costs[i] else float(grid[i])
-    return 2 * np.pi / w, periodicity
+    return float(estimate.period), float(estimate.strength)
 
 
 def fit_fourier(time, signals, period: float, harmonics: int = 10):
@@ -364,8 +343,7 @@ def learn_fourier(t, x, names, options, progress, source, **method_options):
     if o["period"] is None:
         if progress is not None:
             progress({"stage": "period", "round": 0, "simulated": 0.0, "total": 1.0})
-        period, periodicity = estimate_period(t, x, options["band"], harmonics=m,
-                                              min_periodicity=float(o["min_periodicity"]))
+        period, periodicity = estimate_period(t, x, options["band"], min_periodicity=float(o["min_periodicity"]))
     else:
         period = float(o["period"])
         if not (np.isfinite(period) and period > 0):
