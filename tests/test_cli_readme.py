@@ -111,3 +111,14 @@ def test_the_command_line_reference_covers_every_command_and_option():
                 continue
             assert any(f"{o} " in text or f"{o}]" in text or f"{o}`" in text for o in action.option_strings), \
                 f"README does not mention pcpg {name} {longs[0]}"
+
+
+def test_the_real_recordings_table_is_the_measured_one():
+    """The README's real-recordings table is the head of benchmarks/results/bench_real.md."""
+    text = README.read_text(encoding="utf-8")
+    block = re.search(r"<!-- bench_real:.*?-->\n(.*?)<!-- /bench_real -->", text, re.S)
+    assert block, "the README has no bench_real block"
+    source = (ROOT / "benchmarks" / "results" / "bench_real.md").read_text(encoding="utf-8")
+    head = source.split("\n\n")[0].strip().splitlines()
+    assert block.group(1).strip().splitlines() == head, (
+        "the README's real-recordings table differs from benchmarks/results/bench_real.md: copy it")

@@ -248,3 +248,11 @@ def test_a_failure_report_of_a_still_demonstration_draws_no_flat_lines(tmp_path)
     text = html.unescape(out.read_text(encoding="utf-8"))
     assert not (tmp_path / "f" / "fig_recording.png").exists()
     assert "No joint moves" in text and "every channel is constant" in text
+
+
+def test_the_report_states_what_retargeting_left():
+    demo = default_demonstration()
+    rows = [r for r in report.key_numbers(demonstration=demo) if r[1] == "retargeting"]
+    assert len(rows) == 1
+    assert rows[0][2].startswith("elbow error ") and "at a limit:" in rows[0][2]
+    assert set(rows[0][3]["at_limit"]) == set(demo.joint_names)

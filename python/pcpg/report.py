@@ -38,6 +38,8 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from .retarget import retargeting_line
+
 __all__ = ["write_report", "write_failure_report", "key_numbers", "observations", "held_joints", "period_estimate",
            "plot_overview", "plot_demonstration", "plot_learning", "plot_tracking", "plot_drum", "plot_period",
            "plot_recording"]
@@ -694,6 +696,10 @@ def key_numbers(demonstration=None, learn_result=None, pattern=None, simulation=
             add("demonstration", "clipped to NAO's limits", ", ".join(
                 f"{k} {v} samples (up to {float(excess.get(k, float('nan'))):.1f} deg beyond)" for k, v in hit.items())
                 or "no sample", hit)
+        line = retargeting_line(d.cleaning, d.joint_names)
+        if line:
+            add("demonstration", "retargeting", line.split(": ", 1)[1],
+                {"error": d.cleaning.get("retarget_error"), "at_limit": d.cleaning.get("at_limit")})
         held = held_joints(d)
         if held:
             note = d.source.get("wrist_yaw") if any(n.endswith("WristYaw") for n in held) else None
