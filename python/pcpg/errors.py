@@ -6,7 +6,8 @@ can tell them apart from programming errors.
 
 from __future__ import annotations
 
-__all__ = ["PcpgError", "DemonstrationError", "LearningError", "NoRhythmError", "PatternFileError", "SimulationError"]
+__all__ = ["PcpgError", "DemonstrationError", "LearningError", "NoRhythmError", "PatternFileError", "SimulationError",
+           "OutputFileError", "InputFileError", "BatchError", "OptionError"]
 
 
 class PcpgError(Exception):
@@ -42,3 +43,24 @@ class PatternFileError(PcpgError, ValueError):
 
 class SimulationError(PcpgError, RuntimeError):
     """The simulator is unavailable or was given something it cannot run."""
+
+
+class OutputFileError(PcpgError):
+    """An output file or folder cannot be written: it is a device, a symbolic link, a FIFO or a
+    directory, its folder is missing, the disk is full. The message names the final path."""
+
+    def __init__(self, message: str, *, path=None):
+        super().__init__(message)
+        self.path = path
+
+
+class InputFileError(PcpgError, ValueError):
+    """An input path is not a regular file (a FIFO, a device, a directory) or is too large."""
+
+
+class BatchError(PcpgError):
+    """A batch cannot run: its folders overlap, the output folder holds other files, nothing matched."""
+
+
+class OptionError(PcpgError, ValueError):
+    """An option is out of its documented range (the message names the option and the bound)."""

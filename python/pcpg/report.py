@@ -516,8 +516,11 @@ def key_numbers(demonstration=None, learn_result=None, pattern=None, simulation=
             f"worst max {m['max_error_deg_worst']:.2f} deg", m["rms_error_deg_worst"])
         add("robot", "torque saturation", f"{100 * m['saturation_share_any']:.1f} % of the time", m["saturation_share_any"])
         lim = m.get("limited_by", "?")
-        add("robot", "fastest feasible speed", f"x{m['max_speed_factor']:.2f} ({lim} limit, "
-            f"{m.get(lim + '_limiting_joint', '?')})", m["max_speed_factor"])
+        if _finite(m.get("max_speed_factor")):
+            add("robot", "fastest feasible speed", f"x{m['max_speed_factor']:.2f} ({lim} limit, "
+                f"{m.get(lim + '_limiting_joint', '?')})", m["max_speed_factor"])
+        else:  # a pattern that does not move reaches no limit
+            add("robot", "fastest feasible speed", "no limit (the pattern does not move the joints)", None)
         drum = m.get("drum")
         if drum:
             add("drum", "hits", f"{drum['hits']} of {drum['expected_hits']} expected ({drum['missed']} missed, "
@@ -614,9 +617,9 @@ def _figure_html(path: Path, alt: str, caption: str) -> str:
 
 
 def _atomic_write(path: Path, text: str) -> None:
-    tmp = path.with_name("." + path.name + ".part")
-    tmp.write_text(text, encoding="utf-8")
-    os.replace(tmp, path)
+    from ._files import write_text
+
+    write_text(path, text)
 
 
 def write_report(directory, *, demonstration=None, learn_result=None, pattern=None, simulation=None,

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import re
+import stat
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -54,16 +55,30 @@ class PointRecording:
 
 def read_text(path) -> str:
     """Text of ``path``; DemonstrationError for a missing, unreadable, binary or empty file."""
+    from .._files import MAX_INPUT_BYTES, file_kind
+
     p = os.fspath(path)
     if not os.path.exists(p):
         raise DemonstrationError("file not found", path=p)
     if os.path.isdir(p):
         raise DemonstrationError("is a directory, not a recording", path=p)
     try:
-        with open(p, "rb") as fh:
-            raw = fh.read()
+        st = os.stat(p)
     except OSError as exc:
         raise DemonstrationError(f"cannot read file ({exc.strerror})", path=p) from None
+    if not stat.S_ISREG(st.st_mode):  # a FIFO blocks, /dev/zero reads until memory runs out
+        raise DemonstrationError(f"is {file_kind(st.st_mode)}, not a regular file; give a recording file",
+                                 path=p)
+    if st.st_size > MAX_INPUT_BYTES:
+        raise DemonstrationError(f"{st.st_size / 2**20:.0f} MiB is larger than the {MAX_INPUT_BYTES // 2**20} MiB "
+                                 "a recording may have", path=p)
+    try:
+        with open(p, "rb") as fh:
+            raw = fh.read(MAX_INPUT_BYTES + 1)
+    except OSError as exc:
+        raise DemonstrationError(f"cannot read file ({exc.strerror})", path=p) from None
+    if len(raw) > MAX_INPUT_BYTES:
+        raise DemonstrationError(f"larger than the {MAX_INPUT_BYTES // 2**20} MiB a recording may have", path=p)
     if b"\x00" in raw:
         raise DemonstrationError("binary data (NUL bytes) in a text recording", path=p)
     try:
