@@ -291,7 +291,9 @@ PYBIND11_MODULE(_core, m) {
         check(g.reset(phase, radius), "reset");
       }, "phase"_a = 0.0, "radius"_a = 1.0)
       .def("set_frequency_scale", [](pcpg::PatternGenerator& g, double s) {
-        check(g.set_frequency_scale(s), "set_frequency_scale", "scale must be finite and >= 0");
+        check(g.set_frequency_scale(s), "set_frequency_scale",
+              "scale must be finite, >= 0 and slow enough that the highest harmonic turns at most "
+              "PatternGenerator::kMaxPhaseStep (1 rad) per dt");
       }, "scale"_a)
       .def("set_amplitude_scale", [](pcpg::PatternGenerator& g, double s) {
         check(g.set_amplitude_scale(s), "set_amplitude_scale", "scale must be finite and >= 0");

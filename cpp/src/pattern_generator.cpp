@@ -1,6 +1,8 @@
 #include "pcpg/pattern_generator.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 
 #include "pcpg/math.hpp"
@@ -24,8 +26,20 @@ PatternGenerator::PatternGenerator(std::shared_ptr<const Pattern> pattern, doubl
   if (!(dt > 0.0) || !std::isfinite(dt)) throw std::invalid_argument("dt must be a finite time > 0 s");
   if (!(options.gamma > 0.0) || !(options.frequency_response > 0.0) || !(options.amplitude_response > 0.0))
     throw std::invalid_argument("generator rates must be > 0");
+  const double w_max = max_frequency(*pattern);
+  if (!(w_max * dt <= kMaxPhaseStep)) {
+    char text[200];
+    std::snprintf(text, sizeof text,
+                  "dt = %g s is too large for the highest harmonic (%.6g rad/s): use dt <= %.3g s", dt, w_max,
+                  kMaxPhaseStep / w_max);
+    throw std::invalid_argument(text);
+  }
   allocate({pattern->channels(), pattern->total_components(), pattern->max_harmonic()});
   load(std::move(pattern));
+}
+
+double PatternGenerator::max_frequency(const Pattern& pattern) noexcept {
+  return pattern.fundamental() * static_cast<double>(std::max(1, pattern.max_harmonic()));
 }
 
 PatternGenerator::PatternGenerator(const GeneratorCapacity& capacity, double dt, const GeneratorOptions& options)
@@ -59,6 +73,8 @@ void PatternGenerator::allocate(const GeneratorCapacity& capacity) {
 
 Result PatternGenerator::load(std::shared_ptr<const Pattern> pattern) noexcept {
   if (!pattern) return Result::InvalidArgument;
+  const double step = max_frequency(*pattern) * dt_;
+  if (!(step <= kMaxPhaseStep)) return Result::InvalidArgument;  // would alias: refused before any change
   if (pattern->channels() > capacity_.channels || pattern->total_components() > capacity_.components ||
       pattern->max_harmonic() > capacity_.harmonic)
     return Result::CapacityExceeded;
@@ -79,6 +95,7 @@ Result PatternGenerator::load(std::shared_ptr<const Pattern> pattern) noexcept {
   }
   begin_[channels_] = j;
   components_ = j;
+  phase_step_ = step;
   pattern_ = std::move(pattern);  // shared_ptr move: no allocation
   return reset();
 }
@@ -106,6 +123,7 @@ double PatternGenerator::frequency() const noexcept {
 Result PatternGenerator::set_frequency_scale(double scale) noexcept {
   if (!std::isfinite(scale)) return Result::NonFiniteInput;
   if (scale < 0.0) return Result::InvalidArgument;
+  if (pattern_ && !(scale * phase_step_ <= kMaxPhaseStep)) return Result::InvalidArgument;  // would alias
   frequency_.target = scale;
   return Result::Ok;
 }

@@ -259,4 +259,26 @@ TEST(Generator, ResetRestoresNeutralCommands) {
   for (int c = 0; c < 2; ++c) EXPECT_NEAR(g.position()[c], p->evaluate(c, 1.0), 1e-14);
 }
 
+TEST(Generator, RefusesPatternsAndSpeedsThatWouldAlias) {
+  using pcpg::Channel;
+  using pcpg::Component;
+  const auto make = [](double w0, int k) {
+    return std::make_shared<const pcpg::Pattern>(w0, std::vector<Channel>{Channel{"a", 0.0, {Component{k, 1.0, 0.0}}}});
+  };
+  // fundamental 1e308 and harmonic 100000 at 1 ms: the highest harmonic turns far more than 1 rad per step
+  EXPECT_THROW(PatternGenerator(make(1e308, 1), 1e-3), std::invalid_argument);
+  EXPECT_THROW(PatternGenerator(make(1.0, 100000), 1e-3), std::invalid_argument);
+  EXPECT_NO_THROW(PatternGenerator(make(1.0, 1000), 1e-3));  // exactly 1 rad per step
+  // load() into a large capacity refuses the same pattern, leaving the loaded one in place
+  PatternGenerator g(GeneratorCapacity{1, 1, 100000}, 1e-3);
+  const auto slow = make(10.0, 3);
+  ASSERT_EQ(g.load(slow), Result::Ok);
+  EXPECT_EQ(g.load(make(1.0, 100000)), Result::InvalidArgument);
+  EXPECT_EQ(g.pattern(), slow);
+  // the frequency scale may not push the highest harmonic past the bound either: 30 rad/s * s * 1 ms <= 1
+  EXPECT_EQ(g.set_frequency_scale(33.0), Result::Ok);
+  EXPECT_EQ(g.set_frequency_scale(34.0), Result::InvalidArgument);
+  EXPECT_EQ(g.set_frequency_scale(1e300), Result::InvalidArgument);
+}
+
 }  // namespace

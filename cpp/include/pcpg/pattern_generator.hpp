@@ -39,19 +39,29 @@ struct GeneratorCapacity {
 
 class PatternGenerator {
  public:
-  /// Sized for this pattern. @throws std::invalid_argument for dt <= 0 or a null pattern.
+  /// Largest phase step (rad) of the highest harmonic per dt, w_0 * s * k_max * dt: beyond it
+  /// the sampled output aliases (fewer than 2 pi samples per cycle of that harmonic). Checked
+  /// at construction and load() (s = 1) and by set_frequency_scale(), never in step().
+  static constexpr double kMaxPhaseStep = 1.0;
+
+  /// Sized for this pattern. @throws std::invalid_argument for dt <= 0, a null pattern, or a
+  /// pattern whose highest harmonic turns more than kMaxPhaseStep per dt (the message says
+  /// the largest dt that works).
   PatternGenerator(std::shared_ptr<const Pattern> pattern, double dt, const GeneratorOptions& options = {});
   /// Empty generator with a fixed capacity; load() a pattern before stepping.
   PatternGenerator(const GeneratorCapacity& capacity, double dt, const GeneratorOptions& options = {});
 
   /// Loads a pattern (shared, not copied) and resets to phase 0 on the cycle with neutral
-  /// commands. Allocation-free within the capacity; CapacityExceeded otherwise.
+  /// commands. Allocation-free within the capacity; CapacityExceeded otherwise;
+  /// InvalidArgument (nothing changed) when its highest harmonic turns more than
+  /// kMaxPhaseStep per dt.
   Result load(std::shared_ptr<const Pattern> pattern) noexcept;
   /// Back to (phase, radius) with commands and filters at neutral (scale 1, offset 0).
   Result reset(double phase = 0.0, double radius = 1.0) noexcept;
 
   // Commands (targets of the filters).
-  Result set_frequency_scale(double scale) noexcept;            ///< >= 0 (0 stops the cycle)
+  /// >= 0 (0 stops the cycle); InvalidArgument when scale * w_0 * k_max * dt > kMaxPhaseStep.
+  Result set_frequency_scale(double scale) noexcept;
   Result set_amplitude_scale(double scale) noexcept;            ///< all channels, >= 0
   Result set_amplitude_scale(int channel, double scale) noexcept;
   Result set_offset(int channel, double offset) noexcept;       ///< added to the pattern offset
@@ -86,6 +96,7 @@ class PatternGenerator {
     }
   };
   void allocate(const GeneratorCapacity& capacity);
+  static double max_frequency(const Pattern& pattern) noexcept;  // w_0 * max(1, k_max), rad/s
   void evaluate_outputs() noexcept;
 
   std::shared_ptr<const Pattern> pattern_;
@@ -93,6 +104,7 @@ class PatternGenerator {
   GeneratorCapacity capacity_;
   double dt_;
   int channels_ = 0, components_ = 0, harmonic_ = 0;
+  double phase_step_ = 0.0;  // w_0 * max(1, k_max) * dt of the loaded pattern (rad per step at scale 1)
 
   // Flattened components of the loaded pattern (capacity-sized).
   Eigen::VectorXi begin_;                 // (channels + 1) component ranges
