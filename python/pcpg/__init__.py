@@ -8,9 +8,13 @@ from __future__ import annotations
 
 from . import _core
 from .errors import (
+    BatchError,
     DemonstrationError,
+    InputFileError,
     LearningError,
     NoRhythmError,
+    OutputFileError,
+    PatternError,
     PatternFileError,
     PcpgError,
     SimulationError,
@@ -40,7 +44,11 @@ __all__ = [
     "LearningError",
     "NoRhythmError",
     "Pattern",
+    "PatternError",
     "PatternFileError",
+    "BatchError",
+    "InputFileError",
+    "OutputFileError",
     "PatternGenerator",
     "PcpgError",
     "SimulationError",

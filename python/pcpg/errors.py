@@ -6,7 +6,7 @@ can tell them apart from programming errors.
 
 from __future__ import annotations
 
-__all__ = ["PcpgError", "DemonstrationError", "LearningError", "NoRhythmError", "PatternFileError", "SimulationError",
+__all__ = ["PcpgError", "DemonstrationError", "LearningError", "NoRhythmError", "PatternError", "PatternFileError", "SimulationError",
            "OutputFileError", "InputFileError", "BatchError", "OptionError"]
 
 
@@ -37,7 +37,11 @@ class NoRhythmError(LearningError):
     """No periodic component was found in the signal."""
 
 
-class PatternFileError(PcpgError, ValueError):
+class PatternError(PcpgError, ValueError):
+    """A Pattern cannot be made from the values given (empty channel name, harmonic 0, NaN...)."""
+
+
+class PatternFileError(PatternError):
     """A Pattern file is missing, malformed, or from a newer version of pcpg."""
 
 

@@ -22,9 +22,12 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from . import _core
-from .errors import PatternFileError
+from .errors import PatternError, PatternFileError
 
-__all__ = ["Pattern", "PatternGenerator", "Trajectory"]
+__all__ = ["Pattern", "PatternGenerator", "Trajectory", "MAX_PATTERN_BYTES"]
+
+#: Largest pattern file :meth:`Pattern.load` reads, in bytes (64 MiB; a learned pattern is a few kB).
+MAX_PATTERN_BYTES = 64 * 1024 * 1024
 
 
 class Pattern:
@@ -68,42 +71,56 @@ class Pattern:
         provenance : mapping, optional
             JSON-serialisable description of where the pattern comes from.
         """
-        items = []
-        for name, (offset, comps) in channels.items():
-            items.append((str(name), float(offset), [tuple(float(v) for v in k) for k in comps]))
         try:
-            core = _core.Pattern(float(fundamental), items, json.dumps(dict(provenance or {})))
-        except ValueError as exc:
-            raise ValueError(f"invalid pattern: {exc}") from None
+            items = []
+            for name, (offset, comps) in channels.items():
+                items.append((str(name), float(offset), [tuple(float(v) for v in k) for k in comps]))
+            text = json.dumps(dict(provenance or {}), allow_nan=False)
+            core = _core.Pattern(float(fundamental), items, text)
+        except (ValueError, TypeError, AttributeError, OverflowError) as exc:
+            raise PatternError(f"invalid pattern: {_one_line(exc)}") from None
         return cls(core)
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> "Pattern":
         """Read a pattern file; :class:`~pcpg.errors.PatternFileError` names the file and field."""
+        from ._files import check_input_file
+
         path = os.fspath(path)
         if not os.path.exists(path):
             raise PatternFileError(f"{path}: no such pattern file")
+        # a FIFO would block and /dev/zero read until memory runs out: regular files of a bounded size
+        check_input_file(path, "pattern", max_bytes=MAX_PATTERN_BYTES, error=PatternFileError)
         try:
             return cls(_core.Pattern.load(path))
         except ValueError as exc:
-            raise PatternFileError(str(exc).removeprefix("load: ").removeprefix("version error: ")) from None
+            message = str(exc).removeprefix("load: ").removeprefix("version error: ")
+            raise PatternFileError(_version_message(message, path)) from None
 
     @classmethod
     def from_json(cls, text: str) -> "Pattern":
         """Parse the JSON text of a pattern file."""
+        if isinstance(text, (bytes, bytearray)):
+            try:
+                text = bytes(text).decode("utf-8")
+            except UnicodeDecodeError:
+                raise PatternFileError("pattern: not UTF-8 text") from None
+        if not isinstance(text, str):
+            raise PatternFileError(f"pattern: expected the JSON text of a pattern file, got {type(text).__name__}")
         try:
             return cls(_core.Pattern.from_json(text))
         except ValueError as exc:
-            raise PatternFileError(str(exc)) from None
+            raise PatternFileError(_version_message(str(exc), None, text)) from None
 
     def save(self, path: str | os.PathLike) -> Path:
-        """Write the pattern file atomically (nothing half-written on failure); returns the path."""
-        path = Path(path)
-        try:
-            self._core.save(os.fspath(path))
-        except ValueError as exc:
-            raise PatternFileError(str(exc).removeprefix("save: ")) from None
-        return path
+        """Write the pattern file atomically (nothing half-written on failure); returns the path.
+
+        Raises :class:`~pcpg.errors.OutputFileError` when ``path`` is a device, a symbolic link,
+        a FIFO or a directory (it is never replaced), its folder is missing or the disk is full.
+        """
+        from . import _files
+
+        return _files.write_text(Path(path), self.to_json() + "\n")
 
     def to_json(self, indent: int = 2) -> str:
         return self._core.to_json(indent)
@@ -193,6 +210,28 @@ class Pattern:
         )
 
 
+def _one_line(exc) -> str:
+    return "; ".join(s.strip() for s in str(exc).splitlines() if s.strip()) or type(exc).__name__
+
+
+def _version_message(message: str, path=None, text: str | None = None) -> str:
+    """The core reads a version such as 1e30 (a JSON float) as "expected an integer": say what it is."""
+    if "version: expected an integer" not in message:
+        return message
+    try:
+        if text is None:
+            with open(path, "rb") as fh:
+                text = fh.read(MAX_PATTERN_BYTES).decode("utf-8")
+        version = json.loads(text).get("version")
+    except (OSError, ValueError, AttributeError):
+        return message
+    if isinstance(version, float) and version.is_integer() and version > 1:
+        where = message.split("version:")[0]
+        return (f"{where}version: the file has format version {version:g}, this pcpg reads up to version 1 "
+                "(upgrade pcpg to read it)")
+    return message
+
+
 @dataclass(frozen=True)
 class Trajectory:
     """Output of :meth:`PatternGenerator.run`. Arrays of shape (n,) or (n, C)."""
@@ -213,10 +252,10 @@ class Trajectory:
             header += [n + label for n in self.channel_names]
             cols.append(arr)
         data = np.hstack(cols)
-        tmp = path.with_name(path.name + ".tmp")
-        np.savetxt(tmp, data, delimiter=",", header=",".join(header), comments="", fmt="%.10g")
-        os.replace(tmp, path)
-        return path
+        from . import _files
+
+        return _files.write_with(path, lambda fh: np.savetxt(fh, data, delimiter=",", header=",".join(header),
+                                                             comments="", fmt="%.10g"))
 
 
 class PatternGenerator:
@@ -245,11 +284,7 @@ class PatternGenerator:
             raise TypeError(f"PatternGenerator needs a pcpg.Pattern, got {type(pattern).__name__}")
         if not (np.isfinite(dt) and dt > 0):
             raise ValueError(f"dt must be a finite time > 0 s, got {dt!r}")
-        w_max = pattern.fundamental * max(1, pattern.max_harmonic)
-        if w_max * dt > 1.0:
-            raise ValueError(
-                f"dt = {dt} s is too large for the highest harmonic ({w_max:.1f} rad/s): "
-                f"use dt <= {1.0 / w_max:.2g} s")
+        # the core refuses a dt at which the highest harmonic would alias (ValueError, with the dt that works)
         self.pattern = pattern
         self._core = _core.PatternGenerator(pattern._core, dt, gamma, frequency_response, amplitude_response)
 
