@@ -184,17 +184,30 @@ def _one_line(text: str) -> str:
 # ---------------------------------------------------------------------------------------------
 # the work of one recording (runs in a worker process)
 # ---------------------------------------------------------------------------------------------
-def learn_recording(name: str, data: bytes, load_options: dict, learn_options: dict, source: dict) -> dict:
+class _TimedOut(Exception):
+    """Raised from the learner's progress callback when a recording's time limit has passed."""
+
+
+def learn_recording(name: str, data: bytes, load_options: dict, learn_options: dict, source: dict,
+                    timeout: float | None = None) -> dict:
     """Load a recording from its bytes and learn it; return a dict with ``status`` and either the
     pattern's JSON text and figures, or the failure ``reason`` and whether to ``retry``.
 
     Runs on a Dask worker: it touches no file but a private temporary copy of the recording.
+    With ``timeout`` (seconds), learning stops at the first progress report after the limit and
+    the recording is reported as failed (``timed_out``).
     """
     from .errors import PcpgError
     from .learning import learn
     from .loaders import load_demonstration
 
     started = time.perf_counter()
+
+    def progress(info):
+        if timeout is not None and time.perf_counter() - started > timeout:
+            raise _TimedOut()
+        return True
+
     try:
         with tempfile.TemporaryDirectory(prefix="pcpg-batch-") as tmp:
             path = os.path.join(tmp, os.path.basename(name) or "recording")
@@ -202,7 +215,10 @@ def learn_recording(name: str, data: bytes, load_options: dict, learn_options: d
                 fh.write(data)
             demo = load_demonstration(path, **load_options)
         src = dict(source, format=demo.source.get("format"), frames=demo.n_frames)
-        result = learn(demo.time, demo.angles, list(demo.joint_names), source=src, **learn_options)
+        result = learn(demo.time, demo.angles, list(demo.joint_names), source=src,
+                       progress=progress if timeout is not None else None, **learn_options)
+    except _TimedOut:
+        return _timed_out(timeout, time.perf_counter() - started)
     except PcpgError as exc:
         reason = str(exc).replace(path, name) if "path" in locals() else str(exc)
         return {"status": FAILED, "reason": _one_line(reason), "retry": False,
@@ -210,21 +226,69 @@ def learn_recording(name: str, data: bytes, load_options: dict, learn_options: d
     except Exception as exc:  # a bug or the machine, not the data: retried on the next run
         return {"status": FAILED, "reason": f"{type(exc).__name__}: {_one_line(exc)}", "retry": True,
                 "learn_time_s": time.perf_counter() - started}
+    if timeout is not None and time.perf_counter() - started > timeout:  # a method without progress reports
+        return _timed_out(timeout, time.perf_counter() - started)
     p = result.pattern
+    return {"status": LEARNED, "pattern_json": p.to_json(), **_figures(p, result.rounds),
+            "learn_time_s": time.perf_counter() - started, "frames": demo.n_frames}
+
+
+def _timed_out(timeout: float, spent: float | None = None) -> dict:
+    return {"status": FAILED, "reason": f"timed out: not learned within the time limit of {timeout:g} s (--timeout)",
+            "retry": False, "timed_out": float(timeout), "learn_time_s": spent}
+
+
+def _number(value) -> float | None:
+    """A finite float, or None for anything else (free-form provenance, a bad manifest)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return None
+    value = float(value)
+    return value if value == value and abs(value) != float("inf") else None
+
+
+def _figures(p, rounds) -> dict:
+    """The summary figures of a pattern: fundamental in Hz, joints, components, kept round's error."""
     error = None
-    if result.rounds:
-        best = [r for r in result.rounds if r.get("best")] or result.rounds[-1:]
-        error = float(best[0]["error"])
-    return {"status": LEARNED, "pattern_json": p.to_json(), "fundamental_hz": p.frequency_hz,
-            "joints": p.n_channels, "components": int(sum(len(p.components(c)) for c in range(p.n_channels))),
-            "error": error, "learn_time_s": time.perf_counter() - started, "frames": demo.n_frames}
+    if isinstance(rounds, list) and rounds:
+        dicts = [r for r in rounds if isinstance(r, dict)]
+        best = [r for r in dicts if r.get("best")] or dicts[-1:]
+        if best:
+            error = _number(best[0].get("error"))
+    return {"fundamental_hz": p.frequency_hz, "joints": p.n_channels,
+            "components": int(sum(len(p.components(c)) for c in range(p.n_channels))), "error": error}
+
+
+def _figures_from_file(path: Path) -> dict:
+    """The summary figures of an existing pattern file (for a pattern reused from an earlier run)."""
+    from .errors import PcpgError
+    from .pattern import Pattern
+
+    try:
+        p = Pattern.load(path)
+        prov = p.provenance
+    except (PcpgError, OSError, ValueError):
+        return {}
+    rounds = prov.get("rounds") if isinstance(prov, dict) else None
+    best = prov.get("best_round") if isinstance(prov, dict) else None
+    if isinstance(rounds, list) and best is not None and not any(isinstance(r, dict) and r.get("best")
+                                                                for r in rounds):
+        rounds = [dict(r, best=r.get("round") == best) for r in rounds if isinstance(r, dict)]
+    out = _figures(p, rounds)
+    src = prov.get("source") if isinstance(prov, dict) else None
+    if isinstance(src, dict) and isinstance(src.get("frames"), int) and not isinstance(src.get("frames"), bool):
+        out["frames"] = src["frames"]
+    return out
 
 
 # ---------------------------------------------------------------------------------------------
 # files, hashes, manifest
 # ---------------------------------------------------------------------------------------------
 def _sha256(path: Path) -> tuple[str, bytes]:
-    data = path.read_bytes()
+    from ._files import read_bytes
+
+    from .errors import InputFileError
+
+    data = read_bytes(path, "recording", error=InputFileError)  # regular files of a bounded size only
     return hashlib.sha256(data).hexdigest(), data
 
 
@@ -276,15 +340,10 @@ def _read_json(path: Path) -> Any:
 
 
 def _write_atomic(path: Path, text: str) -> None:
+    from ._files import write_text
+
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".part")
-    try:
-        with os.fdopen(fd, "w", newline="") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+    write_text(path, text)
 
 
 def _pattern_up_to_date(path: Path, sha: str, key: str) -> dict | None:
@@ -297,7 +356,7 @@ def _pattern_up_to_date(path: Path, sha: str, key: str) -> dict | None:
         with contextlib.suppress(ValueError):
             prov = json.loads(prov)
     src = prov.get("source", {}) if isinstance(prov, dict) else {}
-    if src.get("sha256") == sha and src.get("batch_options") == key:
+    if isinstance(src, dict) and src.get("sha256") == sha and src.get("batch_options") == key:
         return src
     return None
 
@@ -365,9 +424,64 @@ def _client(workers: int | None, scheduler: str | None):
         yield client, n, "local"
 
 
+#: Default of ``timeout`` (seconds per recording): a ten-minute recording at 30 fps learns in well
+#: under a minute; a recording that needs ten times more is reported as failed.
+DEFAULT_TIMEOUT = 600.0
+#: Largest ``timeout`` accepted (seconds): one day.
+MAX_TIMEOUT = 86400.0
+
+
+def check_output_folder(directory: Path, output_dir: Path) -> None:
+    """Raise :class:`~pcpg.errors.BatchError` unless ``output_dir`` may receive a batch's outputs:
+    new, empty, or holding the manifest of an earlier ``learn-batch`` (resumed); never the input
+    folder or a folder that contains it."""
+    from .errors import BatchError
+
+    if output_dir.is_symlink():
+        raise BatchError(f"{output_dir}: is a symbolic link; give a new folder for the outputs")
+    if output_dir.exists() and not output_dir.is_dir():
+        raise BatchError(f"{output_dir}: exists and is not a directory")
+    src, out = directory.resolve(), output_dir.resolve()
+    if out == src:
+        raise BatchError(f"-o {output_dir} is the input folder {directory}: give a separate folder for the "
+                         "patterns and the summary")
+    if out in src.parents:
+        raise BatchError(f"-o {output_dir} contains the input folder {directory}: give a separate folder for "
+                         "the patterns and the summary")
+    if output_dir.is_dir() and any(output_dir.iterdir()):
+        manifest = output_dir / MANIFEST
+        if not (manifest.is_file() and not manifest.is_symlink()):
+            raise BatchError(f"{output_dir}: the folder holds files that learn-batch did not write (no {MANIFEST}); "
+                             "choose a new or empty folder")
+        if _manifest_entries(_read_json(manifest)) is None:
+            raise BatchError(f"{manifest}: not a learn-batch manifest (expected an object with version "
+                             f"{_MANIFEST_VERSION} and recordings); choose a new or empty folder")
+
+
+def _manifest_entries(doc) -> dict | None:
+    """The entries of a manifest document (recording -> dict), or None when it is not one."""
+    if not isinstance(doc, dict) or doc.get("version") != _MANIFEST_VERSION:
+        return None
+    entries = doc.get("recordings", {})
+    if not isinstance(entries, dict):
+        return None
+    return {str(k): v for k, v in entries.items() if isinstance(v, dict)}
+
+
+def _entry_figures(entry: dict) -> dict:
+    """Figures of a manifest entry, each a number of the right kind or None."""
+    out = {}
+    for k in ("fundamental_hz", "error", "learn_time_s"):
+        out[k] = _number(entry.get(k))
+    for k in ("joints", "components", "frames"):
+        v = entry.get(k)
+        out[k] = v if isinstance(v, int) and not isinstance(v, bool) and v >= 0 else None
+    return out
+
+
 def learn_batch(directory, output_dir, *, workers: int | None = None, scheduler: str | None = None,
                 pattern: str | None = None, load_options: dict | None = None, progress: TextIO | bool | None = True,
-                **learn_options) -> BatchReport:
+                timeout: float | None = DEFAULT_TIMEOUT, **learn_options) -> BatchReport:
     """Learn every recording under ``directory`` in parallel; write patterns and a summary.
 
     Parameters
@@ -376,10 +490,12 @@ def learn_batch(directory, output_dir, *, workers: int | None = None, scheduler:
         Folder searched recursively. Without ``pattern``, files ending in one of
         :data:`RECORDING_SUFFIXES` are recordings (their format is detected by
         :func:`pcpg.load_demonstration`); other files are listed as ignored. Hidden files and the
-        output directory are skipped.
+        output directory are skipped. No recording at all is an error.
     output_dir : path-like
         Receives ``<recording path without suffix>.pattern.json`` per recording (same sub-folders),
-        ``summary.json``, ``summary.csv`` and ``manifest.json``. Created when missing.
+        ``summary.json``, ``summary.csv`` and ``manifest.json``. Created when missing; an existing
+        folder must be empty or hold the manifest of an earlier batch (which is resumed), and
+        must not be or contain ``directory``.
     workers : int, optional
         Worker processes of the local cluster (default: the number of CPUs, at most 8). Ignored
         with ``scheduler``.
@@ -391,6 +507,10 @@ def learn_batch(directory, output_dir, *, workers: int | None = None, scheduler:
         Keyword arguments of :func:`pcpg.load_demonstration` (``arms``, ``mirror``, ``format``...).
     progress : file, bool or None
         Where the progress bar goes: True for stderr, a stream, or False / None for none.
+    timeout : float or None
+        Seconds one recording may take (default :data:`DEFAULT_TIMEOUT`, at most
+        :data:`MAX_TIMEOUT`; None: no limit). A recording over the limit is reported as failed
+        ("timed out"); a rerun tries it again only with a larger limit.
     **learn_options
         Keyword arguments of :func:`pcpg.learn` (``method``, ``max_rounds``...). They, the load
         options and the pcpg version make the options key stored in every pattern's provenance
@@ -400,8 +520,16 @@ def learn_batch(directory, output_dir, *, workers: int | None = None, scheduler:
     -------
     BatchReport
 
+    Raises
+    ------
+    BatchError
+        The folders overlap, the output folder holds other files, or no recording was found.
+
     Notes
     -----
+    The manifest is rewritten (atomically) after every finished recording, so a batch that is
+    killed keeps what it finished, figures included, and a rerun resumes from there.
+
     The local cluster starts its workers as new processes (``spawn``): a script that calls
     ``learn_batch`` must do so under ``if __name__ == "__main__":``, or every worker runs the
     script again and fails to start.
@@ -409,15 +537,18 @@ def learn_batch(directory, output_dir, *, workers: int | None = None, scheduler:
     started = time.perf_counter()
     directory = Path(directory)
     output_dir = Path(output_dir)
-    from .errors import PcpgError
+    from .errors import BatchError, InputFileError, PcpgError
 
     if not directory.is_dir():
         raise PcpgError(f"{directory}: no such directory")
-    if output_dir.exists() and not output_dir.is_dir():
-        raise PcpgError(f"{output_dir}: exists and is not a directory")
+    check_output_folder(directory, output_dir)
     bad = _RESERVED & set(learn_options)
     if bad:
         raise PcpgError(f"learn_batch sets {', '.join(sorted(bad))} itself; do not pass it")
+    if timeout is not None:
+        timeout = _number(timeout)
+        if timeout is None or not 0 < timeout <= MAX_TIMEOUT:
+            raise PcpgError(f"timeout must be > 0 and <= {MAX_TIMEOUT:g} s (or None), got {timeout!r}")
     load_options = dict(load_options or {})
     try:
         key = _options_key(load_options, learn_options)
@@ -428,18 +559,25 @@ def learn_batch(directory, output_dir, *, workers: int | None = None, scheduler:
     stream = sys.stderr if progress is True else (progress or None)
 
     recordings, ignored = _find(directory, output_dir, pattern)
+    if not recordings:
+        what = f"no file matches --pattern {pattern!r}" if pattern else \
+            f"no recordings (files ending in {', '.join(RECORDING_SUFFIXES)})"
+        raise BatchError(f"{directory}: {what}" + (f"; {len(ignored)} other files" if ignored else ""))
     names = _pattern_names(recordings)
     manifest_path = output_dir / MANIFEST
-    old = _read_json(manifest_path)
-    old_entries = old.get("recordings", {}) if isinstance(old, dict) and old.get("version") == _MANIFEST_VERSION else {}
+    old_entries = _manifest_entries(_read_json(manifest_path)) or {}
 
     items: dict[Path, BatchItem] = {}
+    extra_timeouts: dict[Path, float | None] = {}
     data: dict[Path, bytes] = {}
     first_of: dict[str, Path] = {}
     todo: list[Path] = []
     for rel in recordings:
         try:
             sha, content = _sha256(directory / rel)
+        except InputFileError as exc:  # not a regular file, or too large: the data, not the machine
+            items[rel] = BatchItem(str(rel), FAILED, "", reason=_one_line(exc), retry=False)
+            continue
         except OSError as exc:
             items[rel] = BatchItem(str(rel), FAILED, "", reason=f"cannot read: {exc.strerror or exc}", retry=True)
             continue
@@ -449,15 +587,22 @@ def learn_batch(directory, output_dir, *, workers: int | None = None, scheduler:
         first_of[sha] = rel
         pattern_file = output_dir / names[rel]
         entry = old_entries.get(str(rel), {})
-        src = _pattern_up_to_date(pattern_file, sha, key) if pattern_file.exists() else None
+        src = _pattern_up_to_date(pattern_file, sha, key) if pattern_file.is_file() else None
         if src is not None:
+            figures = _entry_figures(entry) if entry.get("sha256") == sha else {}
+            if any(figures.get(k) is None for k in ("fundamental_hz", "joints", "components")):
+                # an earlier run stopped before its manifest held this pattern: read the pattern
+                figures = {**figures, **{k: v for k, v in _figures_from_file(pattern_file).items() if v is not None}}
             items[rel] = BatchItem(str(rel), UP_TO_DATE, sha, pattern=str(names[rel]),
-                                   **{k: entry.get(k) for k in ("fundamental_hz", "joints", "components", "error",
-                                                                "learn_time_s", "frames")})
+                                   **{k: figures.get(k) for k in ("fundamental_hz", "joints", "components", "error",
+                                                                  "learn_time_s", "frames")})
             continue
+        timed_out = _number(entry.get("timed_out"))
         if (entry.get("status") == FAILED and not entry.get("retry", True) and entry.get("sha256") == sha
-                and entry.get("options") == key):
-            items[rel] = BatchItem(str(rel), FAILED, sha, reason=entry.get("reason", ""), retry=False)
+                and entry.get("options") == key
+                and (timed_out is None or timeout is not None and timeout <= timed_out)):
+            items[rel] = BatchItem(str(rel), FAILED, sha, reason=str(entry.get("reason", "")), retry=False)
+            extra_timeouts[rel] = timed_out
             continue
         data[rel] = content
         todo.append(rel)
@@ -468,28 +613,28 @@ def learn_batch(directory, output_dir, *, workers: int | None = None, scheduler:
             bar.update(items[rel])
     n_workers, where = 0, ""
     output_dir.mkdir(parents=True, exist_ok=True)
+    entries = dict(old_entries)  # the manifest as it grows: rewritten after every result
+    for rel in recordings:
+        if rel not in todo and items[rel].status != DUPLICATE:
+            entries[str(rel)] = _entry(items[rel], key, extra_timeouts.get(rel))
     try:
         if todo:
             with _client(workers, scheduler) as (client, n_workers, where):
-                from distributed import as_completed
-
                 futures = {}
+                submitted = time.monotonic()
                 for rel in todo:
                     source = {"path": str((directory / rel).resolve()), "recording": str(rel),
                               "sha256": hashlib.sha256(data[rel]).hexdigest(), "batch_options": key}
                     f = client.submit(learn_recording, str(rel), data[rel], load_options, learn_options, source,
-                                      key=f"learn-{source['sha256'][:12]}-{key}", pure=False)
+                                      timeout, key=f"learn-{source['sha256'][:12]}-{key}", pure=False)
                     futures[f] = rel
-                for f in as_completed(futures):
+                for f, out in _results(futures, timeout, max(1, n_workers), submitted):
                     rel = futures[f]
                     sha = hashlib.sha256(data[rel]).hexdigest()
-                    try:
-                        out = f.result()
-                    except Exception as exc:  # the worker died or the task could not run
-                        out = {"status": FAILED, "reason": f"{type(exc).__name__}: {_one_line(exc)}", "retry": True}
                     items[rel] = _settle(rel, sha, out, output_dir / names[rel], str(names[rel]))
+                    entries[str(rel)] = _entry(items[rel], key, _number(out.get("timed_out")))
+                    _write_manifest(output_dir, entries)
                     bar.update(items[rel])
-                    f.release()
     finally:
         bar.close()
     for rel in recordings:  # duplicates follow their first recording
@@ -504,10 +649,58 @@ def learn_batch(directory, output_dir, *, workers: int | None = None, scheduler:
 
     report = BatchReport(str(directory), str(output_dir), [items[r] for r in recordings], [str(i) for i in ignored],
                          computed=len(todo), workers=n_workers, scheduler=where,
-                         options={"load": load_options, "learn": learn_options, "key": key, "pattern": pattern})
+                         options={"load": load_options, "learn": learn_options, "key": key, "pattern": pattern,
+                                  "timeout": timeout})
     report.wall_time = time.perf_counter() - started
-    _write_outputs(report, output_dir, key, old_entries)
+    _write_manifest(output_dir, entries)
+    _write_summary(report, output_dir)
     return report
+
+
+def _results(futures: dict, timeout: float | None, n_workers: int, submitted: float):
+    """Yield (future, result dict) as the tasks finish. A task that does not finish by its
+    deadline (its place in the queue times ``timeout``, plus slack: the worker stops learning at
+    the limit by itself, this is the backstop for a task that cannot be interrupted) is cancelled
+    and reported as timed out."""
+    from distributed import wait
+
+    try:
+        from distributed import TimeoutError as _DaskTimeout
+    except ImportError:  # pragma: no cover - older or newer distributed
+        _DaskTimeout = TimeoutError
+    order = list(futures)
+    deadline = {}
+    if timeout is not None:
+        for k, f in enumerate(order):
+            deadline[f] = submitted + timeout * (k // n_workers + 1) * 1.5 + 30.0
+    pending = set(order)
+    while pending:
+        left = None
+        if deadline:
+            left = max(0.0, min(deadline[f] for f in pending) - time.monotonic())
+        done = set()
+        if left is None or left > 0:
+            try:
+                done, _ = wait(pending, timeout=left, return_when="FIRST_COMPLETED")
+            except (TimeoutError, _DaskTimeout):
+                done = set()
+        if not done:
+            now = time.monotonic()
+            for f in [f for f in pending if deadline.get(f, float("inf")) <= now]:
+                pending.discard(f)
+                f.cancel()
+                yield f, _timed_out(timeout)
+            continue
+        for f in order:
+            if f not in done:
+                continue
+            pending.discard(f)
+            try:
+                out = f.result()
+            except Exception as exc:  # the worker died or the task could not run
+                out = {"status": FAILED, "reason": f"{type(exc).__name__}: {_one_line(exc)}", "retry": True}
+            f.release()
+            yield f, out
 
 
 def _settle(rel: Path, sha: str, out: dict, pattern_file: Path, pattern_name: str) -> BatchItem:
@@ -520,15 +713,20 @@ def _settle(rel: Path, sha: str, out: dict, pattern_file: Path, pattern_name: st
                                                 "frames")})
 
 
-def _write_outputs(report: BatchReport, output_dir: Path, key: str, old_entries: dict) -> None:
+def _entry(item: BatchItem, key: str, timed_out: float | None = None) -> dict:
+    entry = {"sha256": item.sha256, "options": key,
+             **{k: v for k, v in asdict(item).items() if k not in ("recording", "sha256")}}
+    if timed_out is not None:
+        entry["timed_out"] = timed_out
+    return entry
+
+
+def _write_manifest(output_dir: Path, entries: dict) -> None:
     # Entries of recordings outside this run (another glob, other options) are kept.
-    entries = {k: v for k, v in old_entries.items() if isinstance(v, dict)}
-    for i in report.items:
-        if i.status == DUPLICATE:
-            continue
-        entries[i.recording] = {"sha256": i.sha256, "options": key, **{k: v for k, v in asdict(i).items()
-                                                                          if k not in ("recording", "sha256")}}
     _write_atomic(output_dir / MANIFEST, json.dumps({"version": _MANIFEST_VERSION, "recordings": entries}, indent=1))
+
+
+def _write_summary(report: BatchReport, output_dir: Path) -> None:
     _write_atomic(output_dir / SUMMARY_JSON, json.dumps(report.as_dict(), indent=1))
     buf = io.StringIO()
     cols = [f for f in BatchItem.__dataclass_fields__]
@@ -574,8 +772,23 @@ def add_parser(subparsers, parents: Iterable[argparse.ArgumentParser] = ()) -> a
     p.add_argument("--integrator", choices=("rk4", "auto", "euler"), default=None,
                    help="oscillator integration (rsl, pool, afs; default rk4); auto is about three times "
                         "faster on joint motion")
+    p.add_argument("--timeout", type=_timeout, default=DEFAULT_TIMEOUT, metavar="SECONDS",
+                   help=f"time limit per recording; one that takes longer is reported as failed "
+                        f"(default: {DEFAULT_TIMEOUT:g}, at most {MAX_TIMEOUT:g}; 0: no limit)")
     p.set_defaults(func=_cli_func)
     return p
+
+
+def _timeout(text: str) -> float | None:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected seconds, got {text!r}") from None
+    if value == 0:
+        return None
+    if not 0 < value <= MAX_TIMEOUT:
+        raise argparse.ArgumentTypeError(f"must be > 0 and <= {MAX_TIMEOUT:g} s (0: no limit), got {text}")
+    return value
 
 
 def _positive_int(text: str) -> int:
@@ -611,7 +824,7 @@ def run(args) -> int:
     try:
         report = learn_batch(args.directory, args.output, workers=args.workers, scheduler=args.scheduler,
                              pattern=args.pattern, load_options=load, progress=verbosity >= 0 and sys.stderr,
-                             **learn_options)
+                             timeout=getattr(args, "timeout", DEFAULT_TIMEOUT), **learn_options)
     except (PcpgError, OSError) as exc:
         print(f"pcpg learn-batch: error: {_one_line(exc)}", file=sys.stderr, flush=True)
         return 1
