@@ -25,6 +25,15 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 from scipy import signal
 
+from .errors import DemonstrationError
+
+#: Sample rates (Hz) a recording is resampled at: the median interval of its timestamps, or
+#: ``resample_rate``, must lie between them (motion capture runs at up to a few kHz; a median
+#: interval of 1 us is a broken time column).
+MIN_RATE, MAX_RATE = 1.0, 50_000.0
+#: Most samples of a resampled recording (an hour at 500 Hz, about 16 MB per joint column).
+MAX_SAMPLES = 2_000_000
+
 __all__ = [
     "CleaningReport",
     "uniform_grid",
@@ -112,8 +121,21 @@ def uniform_grid(time: np.ndarray, rate: float | None = None) -> tuple[np.ndarra
     med = float(np.median(dt))
     irregular = bool(np.any(np.abs(dt - med) > 0.05 * med))
     if rate is None:
+        if not med > 0:
+            raise DemonstrationError("the timestamps do not increase")
         rate = 1.0 / med
-    n = int(np.floor((time[-1] - time[0]) * rate + 1e-6)) + 1
+        if not MIN_RATE <= rate <= MAX_RATE:
+            raise DemonstrationError(
+                f"the median interval between samples is {med:.3g} s ({rate:.3g} Hz), outside the "
+                f"{MIN_RATE:g}-{MAX_RATE:g} Hz pcpg resamples at; check the time column or give resample_rate")
+    elif not MIN_RATE <= rate <= MAX_RATE:
+        raise DemonstrationError(f"resample_rate must lie in [{MIN_RATE:g}, {MAX_RATE:g}] Hz, got {rate!r}")
+    n_float = (time[-1] - time[0]) * rate
+    if not n_float < MAX_SAMPLES:
+        raise DemonstrationError(
+            f"{time[-1] - time[0]:.6g} s at {rate:.6g} Hz would be {n_float:.3g} samples; at most {MAX_SAMPLES:,} "
+            f"(about {MAX_SAMPLES / rate / 60:.0f} min at this rate)")
+    n = int(np.floor(n_float + 1e-6)) + 1
     grid = time[0] + np.arange(n) / rate
     return grid, float(rate), irregular
 
@@ -183,9 +205,19 @@ def lowpass(values: np.ndarray, rate: float, cutoff: float | None, order: int = 
     values = np.asarray(values, dtype=float)
     if cutoff is None or cutoff >= 0.9 * 0.5 * rate or values.shape[0] < 4:
         return values, None
-    sos = signal.butter(order, cutoff, fs=rate, output="sos")
-    padlen = min(3 * (2 * sos.shape[0] + 1), values.shape[0] - 1)
-    return signal.sosfiltfilt(sos, values, axis=0, padlen=padlen), float(cutoff)
+    if not (np.isfinite(rate) and rate <= MAX_RATE and cutoff > 0 and cutoff / (0.5 * rate) >= 1e-4):
+        # a cutoff far below the Nyquist frequency makes the filter's matrices singular
+        raise DemonstrationError(f"cannot low-pass at {cutoff:g} Hz a signal sampled at {rate:.6g} Hz "
+                                 f"(the rate must be at most {MAX_RATE:g} Hz and the cutoff above 1e-4 of Nyquist)")
+    try:
+        sos = signal.butter(order, cutoff, fs=rate, output="sos")
+        padlen = min(3 * (2 * sos.shape[0] + 1), values.shape[0] - 1)
+        out = signal.sosfiltfilt(sos, values, axis=0, padlen=padlen)
+    except (ValueError, np.linalg.LinAlgError) as exc:
+        raise DemonstrationError(f"cannot low-pass at {cutoff:g} Hz at {rate:.6g} Hz: {exc}") from None
+    if not np.all(np.isfinite(out)):
+        raise DemonstrationError(f"low-pass at {cutoff:g} Hz at {rate:.6g} Hz gave non-finite values")
+    return out, float(cutoff)
 
 
 def _moving_mean(x: np.ndarray, n: int) -> np.ndarray:

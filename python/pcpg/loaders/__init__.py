@@ -20,7 +20,8 @@ import re
 import numpy as np
 
 from .. import nao
-from ..cleaning import CleaningReport, detect_rhythmic_segment, fill_gaps, longest_run, lowpass, uniform_grid
+from ..cleaning import (MAX_RATE, MIN_RATE, CleaningReport, detect_rhythmic_segment, fill_gaps, longest_run, lowpass,
+                        uniform_grid)
 from ..demonstration import Demonstration
 from ..errors import DemonstrationError
 from ..retarget import clip_to_limits, labels_mirrored, mirror_angles, retarget_arms, _swap_sides
@@ -113,6 +114,16 @@ def load_points(path, format=None, *, frame_rate=None, joint_map=None, time_unit
     return rec
 
 
+def _located(path, func, *args):
+    """``func(*args)``; a DemonstrationError it raises without a file gets ``path``."""
+    try:
+        return func(*args)
+    except DemonstrationError as exc:
+        if exc.path is not None:
+            raise
+        raise DemonstrationError(str(exc), path=path) from None
+
+
 def load_demonstration(
     path,
     format: str | None = None,
@@ -189,8 +200,11 @@ def load_demonstration(
     ):
         if value is None and allow_none:
             continue
-        if not isinstance(value, (int, float, np.number)) or not np.isfinite(value) or value <= 0:
+        if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.number)) \
+                or not np.isfinite(value) or value <= 0:
             raise DemonstrationError(f"{name} must be a positive number, got {value!r}", path=p)
+        if name in ("frame_rate", "resample_rate") and not MIN_RATE <= value <= MAX_RATE:
+            raise DemonstrationError(f"{name} must lie in [{MIN_RATE:g}, {MAX_RATE:g}] Hz, got {value!r}", path=p)
     if not isinstance(min_confidence, (int, float, np.number)) or not 0.0 <= min_confidence <= 1.0:
         raise DemonstrationError(f"min_confidence must lie in [0, 1], got {min_confidence!r}", path=p)
     if arms not in ("both", "left", "right"):
@@ -327,7 +341,7 @@ def points_to_demonstration(
         time = time[keep]
         pts = {k: v[keep] for k, v in pts.items()}
         valid = {k: v[keep] for k, v in valid.items()}
-        grid, rate, irregular = uniform_grid(time, resample_rate)
+        grid, rate, irregular = _located(path, uniform_grid, time, resample_rate)
         report.irregular = irregular
         if grid.size < MIN_FRAMES:
             raise DemonstrationError(f"too few frames ({grid.size}) after resampling", path=path)
@@ -359,7 +373,7 @@ def points_to_demonstration(
         grid = grid[start:stop]
         pts = {}
         for k, v in new_pts.items():
-            pts[k], used = lowpass(v[start:stop], rate, lowpass_hz)
+            pts[k], used = _located(path, lowpass, v[start:stop], rate, lowpass_hz)
         report.lowpass_hz = used if new_pts else None
         report.filled = filled
         time = grid
@@ -420,12 +434,12 @@ def _angles_to_demonstration(t, a, names, source, *, arms, mirror, wrist, clean,
     if clean:
         keep = _without_time_jumps(t, max_gap, report, path)
         t, a = t[keep], a[keep]
-        grid, rate, irregular = uniform_grid(t, resample_rate)
+        grid, rate, irregular = _located(path, uniform_grid, t, resample_rate)
         report.irregular = irregular
         if grid.size < MIN_FRAMES:
             raise DemonstrationError(f"too few frames ({grid.size}) after resampling", path=path)
         a = np.column_stack([np.interp(grid, t, a[:, k]) for k in range(a.shape[1])])
-        a, report.lowpass_hz = lowpass(a, rate, lowpass_hz)
+        a, report.lowpass_hz = _located(path, lowpass, a, rate, lowpass_hz)
         t = grid
     else:
         rate = (t.size - 1) / (t[-1] - t[0])

@@ -107,6 +107,8 @@ def parse_floats(fields, path, line: int, *, what: str = "value", limit: float |
     out = []
     for k, f in enumerate(fields):
         try:
+            if "_" in f:  # Python's float() reads "1_0" as 10; no recording format does
+                raise ValueError(f)
             v = float(f)
         except ValueError:
             shown = f if len(f) <= 30 else f[:27] + "..."
@@ -128,6 +130,8 @@ def data_lines(text: str):
 
 
 def is_number(s: str) -> bool:
+    if "_" in s:
+        return False
     try:
         float(s)
     except ValueError:

@@ -247,6 +247,11 @@ def read_bvh(path, *, joint_map=None, frame_rate=None, units=None, up_axis=None)
     mapping = resolve_names([j.name for j in data.joints], joint_map)
     F = data.motion.shape[0]
     rate = 1.0 / data.frame_time if frame_rate is None else float(frame_rate)
+    from ..cleaning import MAX_RATE, MIN_RATE
+
+    if frame_rate is None and not MIN_RATE <= rate <= MAX_RATE:
+        raise DemonstrationError(f"Frame Time {data.frame_time:g} s is {rate:.3g} frames per second, outside the "
+                                 f"{MIN_RATE:g}-{MAX_RATE:g} fps pcpg reads; give frame_rate", path=path)
     points = {p: world[n] for n, p in mapping.items()}
     return PointRecording(
         time=np.arange(F) / rate,
