@@ -179,12 +179,20 @@ def _advance(gen, n):
             gen.step()
 
 
+#: Most positions :func:`_clear_of_pad` tries over one period (a slow pattern is searched with
+#: coarser steps instead of period / dt kinematics evaluations).
+_CLEAR_SAMPLES = 2000
+
+
 def _clear_of_pad(gen, arms, index, hold, pad, period, dt, margin=0.005):
     """Advance the generator until its command holds both stick tips above the pad, so that
-    playback does not start with a stick inside the pad (at most one period)."""
+    playback does not start with a stick inside the pad (at most one period, looked at in at
+    most :data:`_CLEAR_SAMPLES` places)."""
     held = _held_pose(hold)
     q = np.array([held[j] for j in JOINTS], float)
-    for _ in range(int(period / dt) + 1):
+    steps = int(min(period / dt, 1e15)) + 1 if math.isfinite(period / dt) else _CLEAR_SAMPLES
+    stride = max(1, -(-steps // _CLEAR_SAMPLES))
+    for _ in range(min(steps, _CLEAR_SAMPLES) + 1):
         q[index] = gen.position
         arms.set_state(q)
         tips = arms.stick_tips()
@@ -192,7 +200,77 @@ def _clear_of_pad(gen, arms, index, hold, pad, period, dt, margin=0.005):
                       axis=1)  # tips above the pad's footprint
         if np.all((tips[:, 2] - STICK_TIP_RADIUS > pad.surface_height(tips[:, 1]) + margin) | ~over):
             return
-        gen.step()
+        _advance(gen, stride)
+
+
+#: Bounds of :func:`simulate`'s arguments (documented in docs/simulation.md).
+MIN_DT, MAX_DT = 1e-4, 0.01
+#: Most control steps of one simulation (10 minutes at 1 kHz; about 300 MB of recorded arrays).
+MAX_STEPS = 600_000
+#: Fewest control steps of one simulation.
+MIN_STEPS = 10
+MAX_SPEED = 100.0
+MAX_AMPLITUDE = 100.0
+MAX_STRIKE_DEPTH = 0.1
+MAX_WARMUP = 60.0
+#: Largest external force (N) and push duration (s) of a perturbation.
+MAX_FORCE, MAX_PUSH = 1000.0, 10.0
+#: A joint angle (rad) or velocity (rad/s) beyond these means the physics diverged.
+DIVERGED_ANGLE, DIVERGED_VELOCITY = 4 * math.pi, 1e4
+
+
+def _real(name, value, low, high, unit="", open_low=False) -> float:
+    """``value`` as a float in [low, high] (or (low, high]); SimulationError naming it otherwise."""
+    try:
+        if isinstance(value, (bool, np.bool_)):
+            raise TypeError
+        x = float(value)
+    except (TypeError, ValueError, OverflowError):
+        raise SimulationError(f"{name} must be a number, got {value!r}") from None
+    unit = f" {unit}" if unit else ""
+    if not math.isfinite(x) or x > high or x < low or (open_low and x == low):
+        rng = f"({low:g}, {high:g}]" if open_low else f"[{low:g}, {high:g}]"
+        raise SimulationError(f"{name} must be in {rng}{unit}, got {value!r}")
+    return x
+
+
+def _check_impulse(p) -> None:
+    try:
+        force = np.asarray(p.force, dtype=float)
+    except (TypeError, ValueError):
+        raise SimulationError(f"perturbation force must be three numbers (N), got {p.force!r}") from None
+    if force.shape != (3,) or not np.all(np.isfinite(force)) or np.linalg.norm(force) > MAX_FORCE:
+        raise SimulationError(f"perturbation force must be three finite numbers of at most {MAX_FORCE:g} N "
+                              f"in all, got {p.force!r}")
+    _real("perturbation start", p.start, 0.0, MAX_STEPS * MAX_DT, "s")
+    _real("perturbation duration", p.duration, 0.0, MAX_PUSH, "s", open_low=True)
+    if p.point is not None:
+        point = np.asarray(p.point, dtype=float)
+        if point.shape != (3,) or not np.all(np.isfinite(point)) or np.max(np.abs(point)) > 1.0:
+            raise SimulationError(f"perturbation point must be three finite numbers within 1 m, got {p.point!r}")
+
+
+def _check_diverged(q, qd, tau) -> None:
+    """SimulationError when the physics blew up (non-finite or absurd joint angles or velocities)."""
+    bad_q = ~np.isfinite(q) | (np.abs(q) > DIVERGED_ANGLE)
+    bad_v = ~np.isfinite(qd) | (np.abs(qd) > DIVERGED_VELOCITY)
+    bad = np.any(bad_q | bad_v, axis=1)
+    if np.any(bad) or not np.all(np.isfinite(tau)):
+        i = int(np.argmax(bad)) if np.any(bad) else 0
+        raise SimulationError(
+            f"the simulation diverged (joint angles or velocities beyond {DIVERGED_ANGLE:.3g} rad / "
+            f"{DIVERGED_VELOCITY:g} rad/s or not finite from step {i}); a push too strong or a pattern too fast")
+
+
+def _finite_metrics(x):
+    """Metrics with every non-finite number replaced by None (undefined: no hit to time, say)."""
+    if isinstance(x, dict):
+        return {k: _finite_metrics(v) for k, v in x.items()}
+    if isinstance(x, list):
+        return [_finite_metrics(v) for v in x]
+    if isinstance(x, (float, np.floating)):
+        return float(x) if math.isfinite(x) else None
+    return x
 
 
 def _channel_index(pattern):
@@ -528,12 +606,39 @@ def simulate(pattern, duration, scene=None, speed=1.0, amplitude=1.0, dt=0.001,
         dartpy is missing (the message says ``pip install dartpy``), the pattern has channels
         that are not NAO arm joints, or an argument is out of range.
     """
-    if not (duration > 0 and math.isfinite(duration)):
-        raise SimulationError(f"duration must be a positive number of seconds, got {duration!r}")
-    if not (dt > 0 and dt <= 0.01):
-        raise SimulationError(f"dt must be in (0, 0.01] s, got {dt!r}")
-    if not (speed > 0 and math.isfinite(speed)):
-        raise SimulationError(f"speed must be positive, got {speed!r}")
+    from ..pattern import Pattern
+
+    if not isinstance(pattern, Pattern):
+        raise SimulationError(f"simulate needs a pcpg.Pattern, got {type(pattern).__name__}")
+    dt = _real("dt", dt, MIN_DT, MAX_DT, "s")
+    duration = _real("duration", duration, 0.0, MAX_STEPS * dt, "s", open_low=True)
+    if int(round(duration / dt)) < MIN_STEPS:
+        raise SimulationError(f"duration must be at least {MIN_STEPS} steps of dt ({MIN_STEPS * dt:g} s), "
+                              f"got {duration!r} s")
+    speed = _real("speed", speed, 0.0, MAX_SPEED, "", open_low=True)
+    if np.ndim(amplitude) == 0:
+        amplitude = _real("amplitude", amplitude, 0.0, MAX_AMPLITUDE, "")
+    else:
+        try:
+            amp = np.asarray(amplitude, dtype=float)
+        except (TypeError, ValueError):
+            raise SimulationError(f"amplitude must be a number or one per channel, got {amplitude!r}") from None
+        if amp.shape != (pattern.n_channels,) or not np.all(np.isfinite(amp)) or np.any(amp < 0) \
+                or np.any(amp > MAX_AMPLITUDE):
+            raise SimulationError(f"amplitude needs {pattern.n_channels} finite values in [0, {MAX_AMPLITUDE:g}], "
+                                  f"got {amplitude!r}")
+        amplitude = amp
+    strike_depth = _real("strike_depth", strike_depth, 0.0, MAX_STRIKE_DEPTH, "m")
+    debounce = _real("debounce", debounce, 0.0, 10.0, "s")
+    fps = _real("fps", fps, 0.0, 1.0 / dt, "frames/s", open_low=True)
+    settle = _real("settle", settle, 0.0, duration, "s")
+    warmup = _real("warmup", warmup, 0.0, MAX_WARMUP, "s")
+    pad_friction = _real("pad_friction", pad_friction, 0.0, 10.0, "")
+    w_max = pattern.fundamental * max(1, pattern.max_harmonic) * speed
+    if w_max * dt > 1.0:
+        raise SimulationError(
+            f"speed x{speed:g}: the highest harmonic ({w_max:.4g} rad/s) is too fast for dt = {dt:g} s "
+            f"(needs w dt <= 1); lower the speed or dt")
     if scene not in (None, "drum"):
         raise SimulationError(f"scene must be None or 'drum', got {scene!r}")
     if isinstance(perturbation, dict):
@@ -547,11 +652,14 @@ def simulate(pattern, duration, scene=None, speed=1.0, amplitude=1.0, dt=0.001,
         raise SimulationError("the drum scene needs drumsticks")
 
     if hold:
+        if not isinstance(hold, dict):
+            raise SimulationError(f"hold must be a dict of joint angles (rad), got {type(hold).__name__}")
         unknown = [j for j in hold if j not in JOINTS]
         if unknown:
             raise SimulationError(f"hold: {unknown} are not NAO arm joints ({', '.join(JOINTS)})")
-    if perturbation is not None and not (perturbation.duration > 0 and perturbation.start >= 0):
-        raise SimulationError("perturbation needs start >= 0 s and duration > 0 s")
+        hold = {j: _real(f"hold[{j!r}]", v, -2 * math.pi, 2 * math.pi, "rad") for j, v in hold.items()}
+    if perturbation is not None:
+        _check_impulse(perturbation)
 
     arms = make_arms(dt=dt, drumsticks=drumsticks)
     if perturbation is not None and perturbation.body not in arms.body_names():
@@ -590,6 +698,7 @@ def simulate(pattern, duration, scene=None, speed=1.0, amplitude=1.0, dt=0.001,
     run = _run(arms, servo, gen, index, held, duration, dt, fps, debounce, perturbation,
                contacts_on=scene == "drum")
     T, PH, QD, Q, VD, V, TAU, SAT, CON = (run[k] for k in ("T", "PH", "QD", "Q", "VD", "V", "TAU", "SAT", "CON"))
+    _check_diverged(Q, V, TAU)
     n, wall, detectors = run["n"], run["wall"], run["detectors"]
     frames, frame_times, frame_contacts = run["frames"], run["frame_times"], run["frame_contacts"]
     imp_start, imp_end = run["imp"]
@@ -645,6 +754,7 @@ def simulate(pattern, duration, scene=None, speed=1.0, amplitude=1.0, dt=0.001,
         metrics["perturbation"] = rec
         metrics["recovery_time_s"] = rec["recovery_time_s"]
 
+    metrics = _finite_metrics(metrics)
     config = {"duration": duration, "scene": scene, "speed": speed, "amplitude": _jsonable(amplitude),
               "dt": dt, "perturbation": None if perturbation is None else perturbation.__dict__,
               "gains": servo.gains.__dict__, "drumsticks": drumsticks, "strike_depth": strike_depth,
