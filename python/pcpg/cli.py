@@ -160,24 +160,15 @@ class Progress:
 @contextlib.contextmanager
 def atomic_file(path: str | os.PathLike) -> Iterator[Path]:
     """Yield a temporary path beside ``path``; rename it to ``path`` when the block succeeds,
-    delete it when the block fails."""
+    delete it when the block fails (:func:`pcpg._files.atomic_path`: a device, a symbolic link,
+    a FIFO or a directory named as ``path`` is refused, never replaced)."""
+    from ._files import atomic_path
+
     path = Path(path)
-    parent = path.parent if str(path.parent) else Path(".")
-    if not parent.is_dir():
-        raise _UserError(f"{path}: the directory {parent} does not exist")
-    if path.is_dir():
+    if path.is_dir() and not path.is_symlink():
         raise _UserError(f"{path}: is a directory; give a file name")
-    fd, tmp = tempfile.mkstemp(dir=parent, prefix=f".{path.name}.", suffix=".part" + path.suffix)
-    os.close(fd)
-    tmp = Path(tmp)
-    try:
+    with atomic_path(path) as tmp:
         yield tmp
-        if tmp.exists():
-            os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes it private; give it the usual mode
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
 
 
 #: Files by which an existing directory is recognised as an earlier pcpg output (and may be replaced).
@@ -188,6 +179,8 @@ def check_output_directory(path: str | os.PathLike) -> Path:
     """Raise (exit 1) unless ``path`` may become an output directory: new, empty, or an earlier
     pcpg output; never a file, the current or the home directory."""
     path = Path(path)
+    if path.is_symlink():
+        raise _UserError(f"{path}: is a symbolic link; give a new directory for the output")
     if path.exists() and not path.is_dir():
         raise _UserError(f"{path}: exists and is not a directory")
     if path.resolve() in (Path.cwd().resolve(), Path.home().resolve()):
@@ -252,6 +245,27 @@ def _positive(kind: type = float, allow_zero: bool = False) -> Callable[[str], f
     return parse
 
 
+#: Largest ``pcpg learn --max-rounds`` (each round learns for about 100 periods).
+MAX_ROUNDS = 100
+
+
+def _rounds(text: str) -> int:
+    value = _positive(int)(text)
+    if value > MAX_ROUNDS:
+        raise argparse.ArgumentTypeError(f"must be <= {MAX_ROUNDS}, got {text}")
+    return value
+
+
+def _seed(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if not 0 <= value < 2**63:
+        raise argparse.ArgumentTypeError(f"must be in [0, 2^63), got {text}")
+    return value
+
+
 def _band(text: str) -> tuple[float, float]:
     try:
         lo, hi = (float(v) for v in text.split(","))
@@ -283,6 +297,13 @@ def _expand_joints(wanted: Sequence[str], available: Sequence[str]) -> list[str]
     return out
 
 
+def _check_output_file(path: Path) -> None:
+    """Refuse (before any work) an output that is a device, a symbolic link, a FIFO, a directory."""
+    from ._files import check_output_file
+
+    check_output_file(path)
+
+
 def _load_pattern(path: str):
     from .pattern import Pattern
 
@@ -301,18 +322,35 @@ def _round_value(rnd: dict, *keys, default=None):
 
 
 def _final_round(rounds: Sequence[dict]) -> dict:
-    """The round whose pattern was kept (marked ``best``), else the last."""
+    """The round whose pattern was kept (marked ``best``), else the last (``rounds`` not empty)."""
     for r in rounds:
         if r.get("best"):
             return r
     return rounds[-1]
 
 
+def _finite(value) -> float | None:
+    """``value`` as a finite float, or None (provenance is free-form: "bad", [], 1e999 ...)."""
+    if isinstance(value, bool):
+        return None
+    try:
+        value = float(value)
+    except (TypeError, ValueError, OverflowError):
+        return None
+    return value if math.isfinite(value) else None
+
+
+def _rounds_of(provenance) -> list[dict]:
+    """The learning rounds of a provenance, only those that are objects; [] for anything else."""
+    rounds = provenance.get("rounds") if isinstance(provenance, dict) else None
+    return [r for r in rounds if isinstance(r, dict)] if isinstance(rounds, list) else []
+
+
 def _oscillator_text(value) -> str:
     if value is None:
         return "-"
     if isinstance(value, (list, tuple)):
-        counts = [len(v) if isinstance(v, (list, tuple)) else int(v) for v in value]
+        counts = [len(v) if isinstance(v, (list, tuple)) else int(_finite(v) or 0) for v in value]
         if not counts:
             return "0"
         lo, hi = min(counts), max(counts)
@@ -335,7 +373,8 @@ def rounds_table(rounds: Sequence[dict], width: int | None = None) -> str:
     last = len(head) - 1  # the decision, which wraps
 
     def number(value):
-        return f"{float(value):.4f}" if value is not None and math.isfinite(float(value)) else "-"
+        value = _finite(value)
+        return f"{value:.4f}" if value is not None else "-"
 
     rows = []
     for i, r in enumerate(rounds):
@@ -346,7 +385,7 @@ def rounds_table(rounds: Sequence[dict], width: int | None = None) -> str:
         rows.append((
             str(_round_value(r, "round", "index", default=i)) + ("*" if r.get("best") else ""),
             osc,
-            _fmt_hz(float(w)) if w else "none",
+            _fmt_hz(_finite(w)) if _finite(w) else "none",
             number(_round_value(r, "error", "waveform_error")),
             number(r.get("loop_error")),
             str(_round_value(r, "decision", default="")),
@@ -418,6 +457,7 @@ def cmd_learn(args, console: Console) -> int:
         raise _UserError(f"-o {out}: is a directory; give a file name such as {out / 'pattern.json'}")
     if not out.parent.is_dir() and str(out.parent):
         raise _UserError(f"-o {out}: the directory {out.parent} does not exist")
+    _check_output_file(out)
     report_dir = check_output_directory(args.report) if args.report else None
     demo = load_demonstration(args.recording, format=args.format, arms=args.arms, mirror=args.mirror)
     if args.joints:
@@ -478,7 +518,11 @@ def pattern_summary(pattern, path: str | None = None) -> dict:
             "offset": float(pattern.offsets[i]),
             "components": [{"harmonic": int(k), "amplitude": float(a), "phase_rad": float(ph)} for k, a, ph in comps],
         })
-    rounds = _mark_best(prov.get("rounds") or [], prov.get("best_round"))
+    if not isinstance(prov, dict):
+        prov = {"description": prov}
+    rounds = _mark_best(_rounds_of(prov), prov.get("best_round"))
+    source = prov.get("source")
+    final_error = _finite(_round_value(_final_round(rounds), "error")) if rounds else None
     summary = {
         "path": path,
         "fundamental_rad_s": pattern.fundamental,
@@ -488,11 +532,11 @@ def pattern_summary(pattern, path: str | None = None) -> dict:
         "channels": channels,
         "provenance": {
             "method": prov.get("method"),
-            "source": prov.get("source"),
+            "source": source,
             "pcpg_version": prov.get("pcpg_version"),
             "rounds": len(rounds),
             "best_round": prov.get("best_round"),
-            "final_error": _round_value(_final_round(rounds), "error") if rounds else None,
+            "final_error": final_error,
         },
     }
     return summary
@@ -525,11 +569,14 @@ def cmd_inspect(args, console: Console) -> int:
     p = s["provenance"]
     src = p["source"] or {}
     lines.append("")
-    lines.append(f"learned by   {p['method'] or 'unknown'}" + (f" (pcpg {p['pcpg_version']})" if p["pcpg_version"] else ""))
-    if src:
+    lines.append(f"learned by   {_one_line(p['method'] or 'unknown')}"
+                 + (f" (pcpg {_one_line(p['pcpg_version'])})" if p["pcpg_version"] else ""))
+    if isinstance(src, dict) and src:
         where = src.get("path") or src.get("name") or "?"
-        fmt = f" ({src['format']})" if src.get("format") else ""
-        lines.append(f"from         {where}{fmt}")
+        fmt = f" ({_one_line(src['format'])})" if src.get("format") else ""
+        lines.append(f"from         {_one_line(where)}{fmt}")
+    elif src:  # free-form: "recorded by hand"
+        lines.append(f"from         {_one_line(src)}")
     if p["rounds"]:
         err = p["final_error"]
         kept = f", pattern from round {p['best_round']}" if p["best_round"] is not None else ""
@@ -539,29 +586,57 @@ def cmd_inspect(args, console: Console) -> int:
         if console.verbose:
             lines.append("")
             prov = pattern.provenance
-            lines.append(rounds_table(_mark_best(prov["rounds"], prov.get("best_round"))))
+            lines.append(rounds_table(_mark_best(_rounds_of(prov), prov.get("best_round"))))
     console.always("\n".join(lines))
     return EXIT_OK
 
 
+#: Most samples ``pcpg play`` writes (2000 s at 1 kHz: about 1 GB of CSV for ten joints).
+MAX_PLAY_SAMPLES = 2_000_000
+#: Bounds of ``pcpg play --dt`` (s), ``--speed`` and ``--amplitude``.
+MIN_PLAY_DT, MAX_PLAY_DT = 1e-6, 1.0
+MAX_PLAY_SPEED = 100.0
+MAX_PLAY_AMPLITUDE = 100.0
+
+
 def _play(pattern, duration: float, speed: float, amplitude: float, dt: float):
+    import numpy as np
+
     from .pattern import PatternGenerator
 
+    if not MIN_PLAY_DT <= dt <= MAX_PLAY_DT:
+        raise _UserError(f"--dt {dt:g}: must be in [{MIN_PLAY_DT:g}, {MAX_PLAY_DT:g}] s")
+    if not 0 <= speed <= MAX_PLAY_SPEED:
+        raise _UserError(f"--speed {speed:g}: must be in [0, {MAX_PLAY_SPEED:g}]")
+    if not 0 <= amplitude <= MAX_PLAY_AMPLITUDE:
+        raise _UserError(f"--amplitude {amplitude:g}: must be in [0, {MAX_PLAY_AMPLITUDE:g}]")
+    n = duration / dt
+    if not n <= MAX_PLAY_SAMPLES:
+        raise _UserError(f"--duration {duration:g} at --dt {dt:g} is {n:.3g} samples; at most {MAX_PLAY_SAMPLES:,} "
+                         f"(e.g. --duration {MAX_PLAY_SAMPLES * dt:g})")
+    if int(round(n)) < 1:
+        raise _UserError(f"--duration {duration:g} is shorter than one step of --dt {dt:g}")
     try:
         gen = PatternGenerator(pattern, dt)
+        gen.set_frequency_scale(speed)
+        gen.set_amplitude_scale(amplitude)
     except ValueError as exc:
-        raise _UserError(f"--dt {dt}: {exc}") from None
-    gen.set_frequency_scale(speed)
-    gen.set_amplitude_scale(amplitude)
-    return gen.run(int(round(duration / dt)))
+        raise _UserError(f"--dt {dt:g}, --speed {speed:g}: {exc}") from None
+    traj = gen.run(int(round(n)))
+    if not all(np.isfinite(a).all() for a in (traj.position, traj.velocity, traj.acceleration)):
+        raise _UserError("the played trajectory is not finite (the pattern's offsets or amplitudes are too large "
+                         "for this --amplitude); nothing written")
+    return traj
 
 
 def cmd_play(args, console: Console) -> int:
     pattern = _load_pattern(args.pattern)
     out = Path(args.output)
+    if out.is_dir() and not out.is_symlink():
+        raise _UserError(f"-o {out}: is a directory; give a file name such as {out / 'trajectory.csv'}")
+    _check_output_file(out)
     traj = _play(pattern, args.duration, args.speed, args.amplitude, args.dt)
-    with atomic_file(out) as tmp:
-        traj.save_csv(tmp)
+    traj.save_csv(out)  # atomic: a temporary file renamed when complete
     console.result(f"wrote {out}: {traj.time.size} samples of {pattern.n_channels} joints "
                    f"(position, velocity, acceleration), {args.duration:g} s at {1 / args.dt:g} Hz, "
                    f"speed x{args.speed:g}, amplitude x{args.amplitude:g}")
@@ -569,10 +644,13 @@ def cmd_play(args, console: Console) -> int:
 
 
 def _simulation_summary(metrics: dict) -> list[str]:
+    fastest = metrics.get("max_speed_factor")
+    feasible = (f"pattern feasible up to speed x{fastest:.2f} "
+                f"({metrics['limited_by']}, {metrics.get(metrics['limited_by'] + '_limiting_joint', '?')})"
+                if fastest is not None else "no speed limit (the pattern does not move the joints)")
     lines = [f"tracking     worst RMS error {metrics['rms_error_deg_worst']:.2f} deg, "
              f"worst max error {metrics['max_error_deg_worst']:.2f} deg",
-             f"limits       pattern feasible up to speed x{metrics['max_speed_factor']:.2f} "
-             f"({metrics['limited_by']}, {metrics.get(metrics['limited_by'] + '_limiting_joint', '?')}); "
+             f"limits       {feasible}; "
              f"torque saturated {100 * metrics['saturation_share_any']:.1f} % of the time"]
     drum = metrics.get("drum")
     if drum:
@@ -583,8 +661,9 @@ def _simulation_summary(metrics: dict) -> list[str]:
     if metrics.get("beyond_max_speed"):
         lines.append(f"warning      speed x{metrics['speed']:g} is beyond NAO's limits for this pattern "
                      f"(x{metrics['max_speed_factor']:.2f}): expect saturated torques and lagging joints")
-    lines.append(f"speed        simulated {metrics['duration_s']:.1f} s in {metrics['wall_time_s']:.1f} s "
-                 f"(x{metrics['real_time_factor']:.1f} real time)")
+    rtf = metrics.get("real_time_factor")
+    lines.append(f"speed        simulated {metrics['duration_s']:.1f} s in {metrics['wall_time_s']:.1f} s"
+                 + (f" (x{rtf:.1f} real time)" if rtf is not None else ""))
     return lines
 
 
@@ -630,6 +709,10 @@ def cmd_demo(args, console: Console) -> int:
     t_start = time.perf_counter()
     out = check_output_directory(args.output)
     duration = args.duration if args.duration is not None else (4.0 if args.quick else 10.0)
+    from .sim.simulate import MAX_STEPS
+
+    if duration > MAX_STEPS * 0.001:  # checked before learning: the simulation at 1 kHz would refuse it
+        raise _UserError(f"--duration {duration:g}: at most {MAX_STEPS * 0.001:g} s (the simulation runs at 1 kHz)")
     timings = {}
     steps = 5
 
@@ -759,7 +842,7 @@ def build_parser() -> argparse.ArgumentParser:
     g = p.add_argument_group("learning (rsl)")
     g.add_argument("--band", type=_band, metavar="LOW,HIGH",
                    help="plausible band of the fundamental in Hz (default: 0.2,5)")
-    g.add_argument("--max-rounds", type=_positive(int), metavar="N", help="budget of rounds (default: 6)")
+    g.add_argument("--max-rounds", type=_rounds, metavar="N", help=f"budget of rounds (default: 6, at most {MAX_ROUNDS})")
     g.add_argument("--tolerance", type=_positive(), metavar="X",
                    help="waveform error under which the rounds may stop (default: 0.05)")
     p.add_argument("--integrator", choices=("rk4", "auto", "euler"), default=None,
@@ -819,7 +902,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--duration", type=_positive(), default=None, metavar="S",
                    help="seconds of playback and simulation (default: 10, 4 with --quick)")
     p.add_argument("--quick", action="store_true", help="shorter simulation and GIF")
-    p.add_argument("--seed", type=int, default=0, help="seed of the generated recording (default: 0)")
+    p.add_argument("--seed", type=_seed, default=0, help="seed of the generated recording (default: 0)")
     return parser
 
 
@@ -862,6 +945,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"\n{_PROG} {args.command}: interrupted", file=console.err, flush=True)
         return 130
+    except Exception as exc:  # a bug: still one line (and exit 1), the traceback with --verbose
+        if console.verbose:
+            traceback.print_exc(file=console.err)
+        print(f"{_PROG} {args.command}: internal error: {type(exc).__name__}: {_one_line(str(exc))} "
+              f"(a bug in pcpg; --verbose shows the traceback)", file=console.err, flush=True)
+        return EXIT_FAILURE
 
 
 def _one_line(message: str) -> str:
