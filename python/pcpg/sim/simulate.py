@@ -187,12 +187,22 @@ _CLEAR_SAMPLES = 2000
 def _clear_of_pad(gen, arms, index, hold, pad, period, dt, margin=0.005):
     """Advance the generator until its command holds both stick tips above the pad, so that
     playback does not start with a stick inside the pad (at most one period, looked at in at
-    most :data:`_CLEAR_SAMPLES` places)."""
+    most :data:`_CLEAR_SAMPLES` places: a slow pattern's phase is moved along the cycle with
+    ``perturb`` instead of being stepped through period / dt steps)."""
     held = _held_pose(hold)
     q = np.array([held[j] for j in JOINTS], float)
-    steps = int(min(period / dt, 1e15)) + 1 if math.isfinite(period / dt) else _CLEAR_SAMPLES
-    stride = max(1, -(-steps // _CLEAR_SAMPLES))
-    for _ in range(min(steps, _CLEAR_SAMPLES) + 1):
+    steps = period / dt if math.isfinite(period / dt) else float("inf")
+    if steps > _CLEAR_SAMPLES and hasattr(gen, "perturb"):
+        looks = _CLEAR_SAMPLES
+
+        def advance():
+            gen.perturb(2 * math.pi / _CLEAR_SAMPLES)
+    else:
+        looks = int(min(steps, _CLEAR_SAMPLES))
+
+        def advance():
+            _advance(gen, 1)
+    for k in range(looks + 1):
         q[index] = gen.position
         arms.set_state(q)
         tips = arms.stick_tips()
@@ -200,7 +210,8 @@ def _clear_of_pad(gen, arms, index, hold, pad, period, dt, margin=0.005):
                       axis=1)  # tips above the pad's footprint
         if np.all((tips[:, 2] - STICK_TIP_RADIUS > pad.surface_height(tips[:, 1]) + margin) | ~over):
             return
-        _advance(gen, stride)
+        if k < looks:
+            advance()
 
 
 #: Bounds of :func:`simulate`'s arguments (documented in docs/simulation.md).
