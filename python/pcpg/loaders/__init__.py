@@ -211,6 +211,13 @@ def load_demonstration(
         raise DemonstrationError(f"arms must be 'both', 'left' or 'right', got {arms!r}", path=p)
     if units is not None and units not in _UNITS:
         raise DemonstrationError(f"units must be one of m, cm, mm, got {units!r}", path=p)
+    if up_axis is not None:  # checked even when the torso points make it unnecessary
+        from ..retarget import parse_up_axis
+
+        try:
+            parse_up_axis(up_axis)
+        except (ValueError, TypeError) as exc:
+            raise DemonstrationError(str(exc), path=p) from None
     if format is not None and str(format).lower() == "bvh":
         fmt, text = "bvh", None
     else:
