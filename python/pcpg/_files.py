@@ -145,7 +145,12 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     path = check_output_file(path)
     tmp = _temp_name(path)
     try:
-        yield tmp
+        try:
+            yield tmp
+        except OutputFileError as exc:  # a writer in the block that writes tmp atomically itself
+            if exc.path is not None and Path(exc.path) == tmp:
+                raise OutputFileError(str(exc).replace(str(tmp), str(path)), path=path) from None
+            raise
         if not tmp.exists():
             raise OutputFileError(f"{path}: nothing was written", path=path)
         try:
