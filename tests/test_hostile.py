@@ -111,7 +111,7 @@ def test_atomic_write_refuses_what_is_not_a_regular_file(kind, tmp_path):
     assert _kind_of(target) == before
     if kind == "symlink":
         assert (tmp_path / "real.txt").read_text() == "precious\n"
-    assert not [p for p in os.listdir(tmp_path) if p.endswith(".part")]
+    assert not [p for p in os.listdir(tmp_path) if ".part" in p]
 
 
 @pytest.mark.parametrize("kind", KINDS)
@@ -783,3 +783,19 @@ def test_play_output_is_finite_or_the_command_fails(duration, dt, speed, amplitu
         data = np.loadtxt(out, delimiter=",", skiprows=1, ndmin=2)
         assert data.shape[0] >= 1 and np.all(np.isfinite(data))
         assert speed * 9.0 * dt <= 1.0 + 1e-9  # no alias: the highest harmonic turned at most 1 rad per step
+
+
+@needs_dart
+def test_simulation_save_refuses_a_symlink_in_its_folder(tmp_path):
+    r = pcpg.simulate(_pattern(), 0.05, scene=None)
+    d = tmp_path / "sim"
+    d.mkdir()
+    real = tmp_path / "real.json"
+    real.write_text("precious")
+    (d / "metrics.json").symlink_to(real)
+    with pytest.raises(OutputFileError, match="symbolic link"):
+        r.save(d, gif=False, stills=0, plots=False)
+    assert real.read_text() == "precious" and (d / "metrics.json").is_symlink()
+    out = r.save(tmp_path / "fresh", gif=True, stills=1, plots=True)
+    assert all(Path(v).is_file() for k, v in out.items() if k != "stills")
+    assert not [p for p in os.listdir(tmp_path / "fresh") if ".part" in p]

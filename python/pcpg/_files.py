@@ -25,8 +25,8 @@ from typing import Callable, BinaryIO, Iterator
 
 from .errors import OutputFileError
 
-__all__ = ["write_text", "write_bytes", "write_with", "atomic_path", "check_output_file", "check_input_file",
-           "file_kind", "MAX_INPUT_BYTES"]
+__all__ = ["write_text", "write_bytes", "write_with", "atomic_path", "save_figure", "check_output_file",
+           "check_input_file", "read_bytes", "file_kind", "MAX_INPUT_BYTES"]
 
 #: Largest input file (recording or pattern) pcpg reads, in bytes (512 MiB).
 MAX_INPUT_BYTES = 512 * 1024 * 1024
@@ -73,7 +73,9 @@ def check_output_file(path: str | os.PathLike) -> Path:
 
 
 def _temp_name(path: Path) -> Path:
-    return path.with_name(f".{path.name}.{secrets.token_hex(4)}.part")
+    # hidden, unique, and with the target's suffix kept, so that writers that pick the format
+    # from the name (matplotlib, Pillow) still see .png or .gif
+    return path.with_name(f".{path.name}.{secrets.token_hex(4)}.part{path.suffix}")
 
 
 def _os_error(path: Path, exc: OSError) -> OutputFileError:
@@ -174,8 +176,8 @@ def check_input_file(path: str | os.PathLike, what: str = "file", *, max_bytes: 
                      error: Callable[[str], Exception] | None = None) -> os.stat_result:
     """Raise unless ``path`` is a regular file (symbolic links followed) of at most ``max_bytes``.
 
-    ``error`` builds the exception from the message (default :class:`OutputFileError`'s sibling
-    the caller picks, e.g. ``DemonstrationError``); the message names the path and the problem.
+    ``error`` builds the exception from the message (default: ``OSError``; callers pass their
+    own, e.g. ``PatternFileError``); the message names the path and the problem.
     """
     make = error or (lambda message: OSError(message))
     p = os.fspath(path)
@@ -207,3 +209,11 @@ def read_bytes(path: str | os.PathLike, what: str = "file", *, max_bytes: int = 
     if len(data) > max_bytes:
         raise make(f"{p}: larger than the {max_bytes / 2**20:.0f} MiB a {what} may have")
     return data
+
+
+def save_figure(fig, path: str | os.PathLike) -> Path:
+    """``fig.savefig`` through :func:`atomic_path` (format from ``path``'s suffix)."""
+    path = Path(path)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format=(path.suffix.lstrip(".") or "png"))
+    return path

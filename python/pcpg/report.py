@@ -137,7 +137,7 @@ def plot_demonstration(demo, pattern, path, periods: float = 6.0, max_window: fl
     fig.suptitle(f"Demonstration vs learned pattern ({window:.1f} s from the middle of the recording; pattern at "
                  f"{pattern.frequency_hz:.3f} Hz, phase-aligned)", fontsize=11, x=0.02, ha="left")
     fig.tight_layout(rect=(0, 0, 1, 0.94))
-    fig.savefig(path)
+    _save_figure(fig, path)
     return Path(path)
 
 
@@ -278,7 +278,7 @@ def plot_learning(result, path):
     fig.suptitle(f"Learning ({method}): {what}, {result.wall_time:.1f} s of computation",
                  fontsize=11, x=0.02, ha="left")
     fig.subplots_adjust(left=0.08, right=0.87, top=0.9 if rounds else 0.84, bottom=0.08 if rounds else 0.13)
-    fig.savefig(path)
+    _save_figure(fig, path)
     return Path(path)
 
 
@@ -325,7 +325,7 @@ def plot_tracking(sim, path, periods: float = 6.0, names: Sequence[str] | None =
     fig.legend(handles, labels, loc="upper right", bbox_to_anchor=(0.99, 0.965), fontsize=8, ncol=3, frameon=False)
     fig.suptitle(f"Robot tracking at speed x{speed:g} (last {window:.1f} s shown; errors over the whole run)", fontsize=11, x=0.02, ha="left")
     fig.tight_layout(rect=(0, 0, 1, 0.94))
-    fig.savefig(path)
+    _save_figure(fig, path)
     return Path(path)
 
 
@@ -384,7 +384,7 @@ def plot_drum(sim, path):
     a2.tick_params(labelsize=8)
     a2.grid(alpha=0.25)
     fig.subplots_adjust(left=0.1, right=0.97, top=0.86, bottom=0.1)
-    fig.savefig(path)
+    _save_figure(fig, path)
     return Path(path)
 
 
@@ -444,7 +444,7 @@ def plot_overview(demo, pattern, sim, path, joint: str | None = None, dpi: int =
         a2.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.0, 0.5), frameon=False)
     a2.set_xlabel("simulated time (s)", fontsize=8)
     a2.tick_params(labelsize=7)
-    fig.savefig(path)
+    _save_figure(fig, path)
     return Path(path)
 
 
@@ -614,6 +614,12 @@ def _img(path: Path, alt: str) -> str:
 
 def _figure_html(path: Path, alt: str, caption: str) -> str:
     return f"<figure>{_img(path, alt)}<figcaption>{caption}</figcaption></figure>"
+
+
+def _save_figure(fig, path) -> None:
+    from ._files import save_figure
+
+    save_figure(fig, path)
 
 
 def _atomic_write(path: Path, text: str) -> None:

@@ -22,6 +22,12 @@ _RIGHT_COLOR = "#d62728"
 _STICK_COLOR = "#8c564b"
 
 
+def _save_figure(fig, path):
+    from .._files import save_figure
+
+    return save_figure(fig, path)
+
+
 def _figure(width, height, dpi=100):
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
@@ -55,7 +61,7 @@ def plot_tracking(result, path):
     axes[0, 0].legend(fontsize=7, loc="upper right")
     fig.suptitle(f"NAO arms: desired vs actual at speed x{result.metrics['speed']:g}", fontsize=11)
     fig.tight_layout()
-    fig.savefig(path)
+    _save_figure(fig, path)
     return Path(path)
 
 
@@ -76,7 +82,7 @@ def plot_torques(result, path):
     for ax in axes[-1]:
         ax.set_xlabel("time (s)", fontsize=8)
     fig.tight_layout()
-    fig.savefig(path)
+    _save_figure(fig, path)
     return Path(path)
 
 
@@ -177,7 +183,7 @@ def draw_frame(result, index, path):
     fig = _figure(9, 4.8)
     lines, text = _setup_axes(fig, result)
     _update(result, lines, text, index)
-    fig.savefig(path)
+    _save_figure(fig, path)
     return Path(path)
 
 
@@ -203,7 +209,9 @@ def animate(result, path, fps=None, max_frames=150, dpi=72):
     fig = _figure(9, 4.8, dpi=dpi)
     lines, text = _setup_axes(fig, result)
     writer = PillowWriter(fps=fps)
-    with writer.saving(fig, str(path), dpi):
+    from .._files import atomic_path
+
+    with atomic_path(path) as tmp, writer.saving(fig, str(tmp), dpi):
         for f in frames:
             _update(result, lines, text, f)
             writer.grab_frame()

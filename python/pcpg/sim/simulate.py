@@ -372,17 +372,19 @@ class SimulationResult:
         d = Path(directory)
         d.mkdir(parents=True, exist_ok=True)
         out = {}
+        from .. import _files  # every file atomically; a symlink or device in the folder is refused
+
         p = d / "metrics.json"
-        p.write_text(json.dumps(_jsonable({"metrics": self.metrics, "config": self.config}), indent=2),
-                     encoding="utf-8")
+        _files.write_text(p, json.dumps(_jsonable({"metrics": self.metrics, "config": self.config}), indent=2))
         out["metrics"] = p
         p = d / "trajectories.npz"
-        np.savez_compressed(
-            p, time=self.time, phase=self.phase, joint_names=np.array(self.joint_names),
+        arrays = dict(
+            time=self.time, phase=self.phase, joint_names=np.array(self.joint_names),
             desired=self.desired, actual=self.actual, desired_velocity=self.desired_velocity,
             velocity=self.velocity, torque=self.torque, saturated=self.saturated,
             contacts=self.contacts, hits_left=np.asarray(self.hits["left"]),
             hits_right=np.asarray(self.hits["right"]))
+        _files.write_with(p, lambda fh: np.savez_compressed(fh, **arrays))
         out["npz"] = p
         p = d / "trajectories.csv"
         cols = ["time", "phase"]
@@ -390,7 +392,8 @@ class SimulationResult:
         cols += [f"{j}_torque" for j in self.joint_names] + ["contact_left", "contact_right", "contact_other"]
         data = np.column_stack([self.time, self.phase, self.desired, self.actual, self.torque,
                                 self.contacts.astype(float)])
-        np.savetxt(p, data, delimiter=",", header=",".join(cols), comments="", fmt="%.6g")
+        _files.write_with(p, lambda fh: np.savetxt(fh, data, delimiter=",", header=",".join(cols), comments="",
+                                                   fmt="%.6g"))
         out["csv"] = p
         if plots:
             out["tracking"] = render.plot_tracking(self, d / "tracking.png")
