@@ -799,3 +799,35 @@ def test_simulation_save_refuses_a_symlink_in_its_folder(tmp_path):
     out = r.save(tmp_path / "fresh", gif=True, stills=1, plots=True)
     assert all(Path(v).is_file() for k, v in out.items() if k != "stills")
     assert not [p for p in os.listdir(tmp_path / "fresh") if ".part" in p]
+
+
+def test_a_batch_stopped_right_after_its_first_pattern_resumes(tmp_path, monkeypatch):
+    """The window kill -9 hits only sometimes: the first pattern is written, the manifest not yet
+    updated. The folder must still be resumable and the summary complete."""
+    import logging
+
+    import distributed
+
+    from pcpg import batch
+
+    d = tmp_path / "in"
+    d.mkdir()
+    for k, f in enumerate((0.9, 1.3)):
+        _wave_csv(d / f"w{k}.csv", f_hz=f)
+    out = tmp_path / "out"
+    settle = batch._settle
+
+    def killed(*args, **kwargs):
+        settle(*args, **kwargs)  # the pattern file is written ...
+        raise KeyboardInterrupt  # ... and the process dies before the manifest is rewritten
+
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=":0",
+                                  scheduler_kwargs={"dashboard": False}, silence_logs=logging.ERROR) as cluster:
+        monkeypatch.setattr(batch, "_settle", killed)
+        with pytest.raises(KeyboardInterrupt):
+            pcpg.learn_batch(d, out, scheduler=cluster.scheduler_address, progress=False, method="fourier")
+        monkeypatch.setattr(batch, "_settle", settle)
+        assert len(list(out.glob("*.pattern.json"))) == 1
+        report = pcpg.learn_batch(d, out, scheduler=cluster.scheduler_address, progress=False, method="fourier")
+    assert sorted(i.status for i in report.items) == ["learned", "up to date"]
+    assert all(i.fundamental_hz is not None and i.joints == 2 and i.components for i in report.items)

@@ -617,6 +617,8 @@ def learn_batch(directory, output_dir, *, workers: int | None = None, scheduler:
     for rel in recordings:
         if rel not in todo and items[rel].status != DUPLICATE:
             entries[str(rel)] = _entry(items[rel], key, extra_timeouts.get(rel))
+    # before any pattern: a batch killed after its first pattern leaves a folder it may resume into
+    _write_manifest(output_dir, entries)
     try:
         if todo:
             with _client(workers, scheduler) as (client, n_workers, where):
