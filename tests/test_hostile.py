@@ -831,3 +831,10 @@ def test_a_batch_stopped_right_after_its_first_pattern_resumes(tmp_path, monkeyp
         report = pcpg.learn_batch(d, out, scheduler=cluster.scheduler_address, progress=False, method="fourier")
     assert sorted(i.status for i in report.items) == ["learned", "up to date"]
     assert all(i.fundamental_hz is not None and i.joints == 2 and i.components for i in report.items)
+
+
+def test_generator_run_refuses_a_run_that_cannot_fit_in_memory():
+    gen = pcpg.PatternGenerator(_pattern(), 1e-3)
+    with pytest.raises(ValueError, match="GiB"):
+        gen.run(10**10)
+    assert gen.run(3).position.shape == (3, 1)

@@ -26,6 +26,9 @@ from .errors import PatternError, PatternFileError
 
 __all__ = ["Pattern", "PatternGenerator", "Trajectory", "MAX_PATTERN_BYTES"]
 
+#: Most values (steps x (3 channels + 2)) one :meth:`PatternGenerator.run` records (2 GiB of doubles).
+MAX_RUN_VALUES = 2**28
+
 #: Largest pattern file :meth:`Pattern.load` reads, in bytes (64 MiB; a learned pattern is a few kB).
 MAX_PATTERN_BYTES = 64 * 1024 * 1024
 
@@ -343,6 +346,10 @@ class PatternGenerator:
         n_steps = int(n_steps)
         if n_steps < 0:
             raise ValueError("n_steps must be >= 0")
+        values = n_steps * (3 * self.pattern.n_channels + 2)
+        if values > MAX_RUN_VALUES:  # would end in bad_alloc / MemoryError
+            raise ValueError(f"run({n_steps}) would record {values * 8 / 2**30:.1f} GiB; at most "
+                             f"{MAX_RUN_VALUES * 8 / 2**30:.0f} GiB per call: run in chunks, or step()")
         t, q, qd, qdd, phase = self._core.run(n_steps)
         return Trajectory(t, q, qd, qdd, phase, self.pattern.channel_names)
 
