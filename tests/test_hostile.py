@@ -838,3 +838,16 @@ def test_generator_run_refuses_a_run_that_cannot_fit_in_memory():
     with pytest.raises(ValueError, match="GiB"):
         gen.run(10**10)
     assert gen.run(3).position.shape == (3, 1)
+
+
+def test_an_output_folder_inside_the_input_is_never_read_as_input(recordings, tmp_path):
+    out = recordings / "patterns"
+    first = pcpg.learn_batch(recordings, out, workers=1, progress=False, method="fourier", pattern="**/*")
+    again = pcpg.learn_batch(recordings, out, workers=1, progress=False, method="fourier", pattern="**/*")
+    for r in (first, again):
+        assert [i.recording for i in r.items] == ["a.csv"] and r.ok
+    assert again.computed == 0
+    mask = os.umask(0)
+    os.umask(mask)
+    for name in ("a.pattern.json", "summary.json", "summary.csv", "manifest.json"):  # as `pcpg learn` would
+        assert stat.S_IMODE(os.stat(out / name).st_mode) == 0o666 & ~mask, name
