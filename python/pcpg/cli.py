@@ -5,13 +5,15 @@ Every subcommand has ``--help``. Exit codes:
 ``0``  success
 ``1``  a problem the user can fix (a missing or unreadable recording, no rhythm found, a
        malformed pattern file, a value out of range): one line on stderr says what and where
-       (``--verbose`` adds the traceback)
+       (``--verbose`` adds the traceback); an unexpected exception (a bug) is also one line,
+       marked ``internal error``
 ``2``  wrong usage (unknown option, missing argument), reported by argparse
 
 Progress goes to stderr (updated in place on a terminal, a few plain lines otherwise); results
 (tables, summaries, where the files are) go to stdout. ``--quiet`` leaves only errors and the
 output a command exists for (``inspect``). Every output file is written under a temporary name
-and renamed when complete, so a failed command leaves no partial output behind.
+and renamed when complete (:mod:`pcpg._files`), so a failed command leaves no partial output
+behind; an output that is a device, a symbolic link, a FIFO or a directory is refused.
 """
 
 from __future__ import annotations
