@@ -6,7 +6,8 @@ can tell them apart from programming errors.
 
 from __future__ import annotations
 
-__all__ = ["PcpgError", "DemonstrationError", "LearningError", "NoRhythmError", "PatternFileError", "SimulationError"]
+__all__ = ["PcpgError", "DemonstrationError", "LearningError", "NoRhythmError", "PatternError", "PatternFileError", "SimulationError",
+           "OutputFileError", "InputFileError", "BatchError", "OptionError"]
 
 
 class PcpgError(Exception):
@@ -36,9 +37,34 @@ class NoRhythmError(LearningError):
     """No periodic component was found in the signal."""
 
 
-class PatternFileError(PcpgError, ValueError):
+class PatternError(PcpgError, ValueError):
+    """A Pattern cannot be made from the values given (empty channel name, harmonic 0, NaN...)."""
+
+
+class PatternFileError(PatternError):
     """A Pattern file is missing, malformed, or from a newer version of pcpg."""
 
 
 class SimulationError(PcpgError, RuntimeError):
     """The simulator is unavailable or was given something it cannot run."""
+
+
+class OutputFileError(PcpgError):
+    """An output file or folder cannot be written: it is a device, a symbolic link, a FIFO or a
+    directory, its folder is missing, the disk is full. The message names the final path."""
+
+    def __init__(self, message: str, *, path=None):
+        super().__init__(message)
+        self.path = path
+
+
+class InputFileError(PcpgError, ValueError):
+    """An input path is not a regular file (a FIFO, a device, a directory) or is too large."""
+
+
+class BatchError(PcpgError):
+    """A batch cannot run: its folders overlap, the output folder holds other files, nothing matched."""
+
+
+class OptionError(PcpgError, ValueError):
+    """An option is out of its documented range (the message names the option and the bound)."""

@@ -153,7 +153,7 @@ def plot_demonstration(demo, pattern, path, periods: float = 6.0, max_window: fl
     fig.suptitle(f"Demonstration vs learned pattern ({window:.1f} s from the middle of the recording; pattern at "
                  f"{pattern.frequency_hz:.3f} Hz, phase-aligned)", fontsize=11, x=0.02, ha="left")
     fig.tight_layout(rect=(0, 0, 1, 0.94))
-    fig.savefig(path)
+    _save_figure(fig, path)
     return Path(path)
 
 
@@ -294,7 +294,7 @@ def plot_learning(result, path):
     fig.suptitle(f"Learning ({method}): {what}, {result.wall_time:.1f} s of computation",
                  fontsize=11, x=0.02, ha="left")
     fig.subplots_adjust(left=0.08, right=0.87, top=0.9 if rounds else 0.84, bottom=0.08 if rounds else 0.13)
-    fig.savefig(path)
+    _save_figure(fig, path)
     return Path(path)
 
 
@@ -341,7 +341,7 @@ def plot_tracking(sim, path, periods: float = 6.0, names: Sequence[str] | None =
     fig.legend(handles, labels, loc="upper right", bbox_to_anchor=(0.99, 0.965), fontsize=8, ncol=3, frameon=False)
     fig.suptitle(f"Robot tracking at speed x{speed:g} (last {window:.1f} s shown; errors over the whole run)", fontsize=11, x=0.02, ha="left")
     fig.tight_layout(rect=(0, 0, 1, 0.94))
-    fig.savefig(path)
+    _save_figure(fig, path)
     return Path(path)
 
 
@@ -400,7 +400,7 @@ def plot_drum(sim, path):
     a2.tick_params(labelsize=8)
     a2.grid(alpha=0.25)
     fig.subplots_adjust(left=0.1, right=0.97, top=0.86, bottom=0.1)
-    fig.savefig(path)
+    _save_figure(fig, path)
     return Path(path)
 
 
@@ -460,7 +460,7 @@ def plot_overview(demo, pattern, sim, path, joint: str | None = None, dpi: int =
         a2.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.0, 0.5), frameon=False)
     a2.set_xlabel("simulated time (s)", fontsize=8)
     a2.tick_params(labelsize=7)
-    fig.savefig(path)
+    _save_figure(fig, path)
     return Path(path)
 
 
@@ -577,7 +577,7 @@ def plot_period(estimate, path, names: Sequence[str] = (), *, band=(0.2, 5.0), l
         title = "No period found in the demonstration" + (f" ({e.duration:.1f} s)" if e is not None and e.duration else "")
     fig.suptitle(title, fontsize=11, x=0.02, ha="left")
     fig.subplots_adjust(left=0.07, right=0.97, top=0.86, bottom=0.25)
-    fig.savefig(path)
+    _save_figure(fig, path)
     return Path(path)
 
 
@@ -643,7 +643,7 @@ def plot_recording(demo, path, held: Sequence[str] | None = None, estimate=None)
         what += f"; {trim0:.1f} s trimmed at the start, {trim1:.1f} s at the end"
     fig.suptitle(f"The demonstration on NAO's joints ({what})", fontsize=11, x=0.02, ha="left")
     fig.tight_layout(rect=(0, 0, 1, 1.0 - 0.65 / height))
-    fig.savefig(path)
+    _save_figure(fig, path)
     return Path(path)
 
 
@@ -760,8 +760,11 @@ def key_numbers(demonstration=None, learn_result=None, pattern=None, simulation=
             f"worst max {m['max_error_deg_worst']:.2f} deg", m["rms_error_deg_worst"])
         add("robot", "torque saturation", f"{100 * m['saturation_share_any']:.1f} % of the time", m["saturation_share_any"])
         lim = m.get("limited_by", "?")
-        add("robot", "fastest feasible speed", f"x{m['max_speed_factor']:.2f} ({lim} limit, "
-            f"{m.get(lim + '_limiting_joint', '?')})", m["max_speed_factor"])
+        if _finite(m.get("max_speed_factor")):
+            add("robot", "fastest feasible speed", f"x{m['max_speed_factor']:.2f} ({lim} limit, "
+                f"{m.get(lim + '_limiting_joint', '?')})", m["max_speed_factor"])
+        else:  # a pattern that does not move reaches no limit
+            add("robot", "fastest feasible speed", "no limit (the pattern does not move the joints)", None)
         drum = m.get("drum")
         if drum:
             add("drum", "hits", f"{drum['hits']} of {drum['expected_hits']} expected ({drum['missed']} missed, "
@@ -917,10 +920,16 @@ def _period_caption(estimate) -> str:
                        if found else ""))
 
 
+def _save_figure(fig, path) -> None:
+    from ._files import save_figure
+
+    save_figure(fig, path)
+
+
 def _atomic_write(path: Path, text: str) -> None:
-    tmp = path.with_name("." + path.name + ".part")
-    tmp.write_text(text, encoding="utf-8")
-    os.replace(tmp, path)
+    from ._files import write_text
+
+    write_text(path, text)
 
 
 def write_report(directory, *, demonstration=None, learn_result=None, pattern=None, simulation=None,
