@@ -250,3 +250,15 @@ def test_ten_channels_learn_one_fundamental():
     for c, col in enumerate(cols):
         fit = result.pattern.sample(t)[:, c]
         assert np.std(fit) == pytest.approx(np.std(col), rel=0.05)
+
+
+@pytest.mark.parametrize("channels", [1, 30, 80])
+def test_the_result_does_not_depend_on_the_number_of_channels(channels):
+    # A full-body recording has many joints: with 25 or more, no single peak held 5 % of the
+    # total energy and no fundamental was taken (NoRhythmError on clean sines).
+    rng = np.random.default_rng(channels)
+    t = np.arange(0.0, 20.0, 1 / 30)
+    x = np.column_stack([rng.uniform(0.5, 2.0) * np.sin(2 * np.pi * 1.2 * t + rng.uniform(0, 6))
+                         + 0.3 * np.sin(2 * np.pi * 2.4 * t + rng.uniform(0, 6)) for _ in range(channels)])
+    result = pcpg.learn(t, x)
+    assert result.pattern.frequency_hz == pytest.approx(1.2, rel=1e-3)

@@ -70,6 +70,9 @@ double find_fundamental(std::vector<std::vector<Peak>>& peaks, const Eigen::Vect
       total += energy.back();
     }
   if (all.empty() || total <= 0.0) return 0.0;
+  // A peak is significant next to the largest one, not next to the sum over every channel: with
+  // a hundred joints no single peak holds 5 % of the total, and no fundamental would be taken.
+  const double largest = *std::max_element(energy.begin(), energy.end());
   std::vector<double> candidates;
   for (const Peak* p : all)
     for (int n = 1; n <= 16; ++n) candidates.push_back(p->w / n);
@@ -79,6 +82,14 @@ double find_fundamental(std::vector<std::vector<Peak>>& peaks, const Eigen::Vect
       for (int n = 1; n <= 4; ++n) candidates.push_back(d / n);
     }
   std::sort(candidates.begin(), candidates.end(), std::greater<double>());
+  // Many channels propose the same frequencies: keep one candidate per 0.1 %, so that the
+  // search grows with the number of distinct frequencies, not with the channels squared.
+  {
+    std::vector<double> distinct;
+    for (double f : candidates)
+      if (distinct.empty() || f < distinct.back() * (1.0 - 1e-3)) distinct.push_back(f);
+    candidates.swap(distinct);
+  }
   auto ratio_ok = [&](double w, double f, int* k_out) {
     const double ratio = w / f;
     const long k = std::lround(ratio);
@@ -102,7 +113,7 @@ double find_fundamental(std::vector<std::vector<Peak>>& peaks, const Eigen::Vect
       int k = 0;
       if (ratio_ok(all[i]->w, f, &k)) {
         explained += energy[i];
-        if (energy[i] >= 0.05 * total) lowest = std::min(lowest, k);
+        if (energy[i] >= 0.05 * largest) lowest = std::min(lowest, k);
       }
     }
     if (explained < share * total || lowest > 4) continue;
