@@ -98,3 +98,19 @@ def test_the_learner_starts_from_the_estimate_and_logs_it():
     first = result.rounds[0]["start_frequencies"][0]
     assert min(abs(np.array(first) / (2 * np.pi * 0.7) - 1)) < 0.02  # an oscillator at the estimate
     assert result.pattern.frequency_hz == pytest.approx(0.7, rel=0.002)
+
+
+def test_waveform_error_is_zero_for_the_cycle_and_large_for_a_wrong_one():
+    from pcpg.metrics import waveform_error
+
+    t = _t(10.0, 100.0)
+    x = np.column_stack([np.sin(2 * np.pi * t), 0.5 * np.cos(2 * np.pi * 2 * t)])
+    fit = pcpg.learn(t, x, method="fourier", period=1.0).pattern
+    assert waveform_error(fit, t, x) < 2e-3  # linear interpolation of the samples at 100 Hz
+    # the same cycle with the two joints' relation broken (one shift for all channels counts it)
+    swapped = np.column_stack([x[:, 0], -x[:, 1]])
+    assert waveform_error(fit, t, swapped) > 0.3
+    wrong = pcpg.learn(t, x, method="fourier", period=0.9).pattern
+    assert waveform_error(wrong, t, x) > 0.1  # the fold at a wrong period smears the reference too
+    with pytest.raises(pcpg.LearningError, match="shorter than one period"):
+        waveform_error(fit, t[:50], x[:50])

@@ -184,22 +184,13 @@ def waveform_error(pattern, time, signals, *, bins: int = 128) -> float:
         cyc = pattern.evaluate(2 * np.pi * u + shift)[:, moving]
         return float(np.sum(np.mean((cyc - ref) ** 2, axis=0)))
 
+    from scipy.optimize import minimize_scalar
+
     grid = 2 * np.pi * np.arange(4 * bins) / (4 * bins)
     costs = np.array([cost(s) for s in grid])
     i = int(np.argmin(costs))
-    # golden-section refinement between the neighbours of the best grid shift
-    a, b = grid[i] - (grid[1] - grid[0]), grid[i] + (grid[1] - grid[0])
-    g = (np.sqrt(5) - 1) / 2
-    c, d = b - g * (b - a), a + g * (b - a)
-    fc, fd = cost(c), cost(d)
-    for _ in range(40):
-        if fc < fd:
-            b, d, fd = d, c, fc
-            c = b - g * (b - a)
-            fc = cost(c)
-        else:
-            a, c, fc = c, d, fd
-            d = a + g * (b - a)
-            fd = cost(d)
-    best = min(costs[i], fc, fd)
+    step = grid[1] - grid[0]  # refined between the neighbours of the best grid shift
+    fine = minimize_scalar(cost, bounds=(grid[i] - step, grid[i] + step), method="bounded",
+                           options={"xatol": 1e-9})
+    best = min(float(costs[i]), float(fine.fun))
     return float(np.sqrt(best / np.sum(var)))

@@ -298,6 +298,22 @@ def plot_learning(result, path):
     return Path(path)
 
 
+def _bottom_labels_and_legend(axes, rows: int, xlabel: str):
+    """Labels the time axis of the lowest visible panel of each column; returns the legend
+    entries of all panels, each label once."""
+    for (r, c_), ax in np.ndenumerate(axes):
+        if ax.get_visible() and (r == rows - 1 or not axes[min(r + 1, rows - 1), c_].get_visible()):
+            ax.set_xlabel(xlabel, fontsize=8)
+            ax.tick_params(labelbottom=True)
+    handles, labels = [], []
+    for ax in axes.flat:
+        for hd, lb in zip(*ax.get_legend_handles_labels()):
+            if lb not in labels:
+                handles.append(hd)
+                labels.append(lb)
+    return handles, labels
+
+
 def plot_tracking(sim, path, periods: float = 6.0, names: Sequence[str] | None = None):
     """Commanded vs simulated angle (deg) of the pattern's joints over the last periods of the run."""
     all_names = list(sim.joint_names)
@@ -328,16 +344,7 @@ def plot_tracking(sim, path, periods: float = 6.0, names: Sequence[str] | None =
         ax.set_ylabel("angle (deg)", fontsize=8)
         ax.tick_params(labelsize=7)
         ax.grid(alpha=0.25)
-    for (r, c_), ax in np.ndenumerate(axes):
-        if ax.get_visible() and (r == rows - 1 or not axes[min(r + 1, rows - 1), c_].get_visible()):
-            ax.set_xlabel("simulated time (s)", fontsize=8)
-            ax.tick_params(labelbottom=True)
-    handles, labels = [], []
-    for ax in axes.flat:
-        for hd, lb in zip(*ax.get_legend_handles_labels()):
-            if lb not in labels:
-                handles.append(hd)
-                labels.append(lb)
+    handles, labels = _bottom_labels_and_legend(axes, rows, "simulated time (s)")
     fig.legend(handles, labels, loc="upper right", bbox_to_anchor=(0.99, 0.965), fontsize=8, ncol=3, frameon=False)
     fig.suptitle(f"Robot tracking at speed x{speed:g} (last {window:.1f} s shown; errors over the whole run)", fontsize=11, x=0.02, ha="left")
     fig.tight_layout(rect=(0, 0, 1, 0.94))
@@ -625,16 +632,7 @@ def plot_recording(demo, path, held: Sequence[str] | None = None, estimate=None)
         ax.tick_params(labelsize=7)
         ax.grid(alpha=0.25)
         ax.set_xlim(start - trim0, t[-1] + trim1)
-    for (r, c_), ax in np.ndenumerate(axes):
-        if ax.get_visible() and (r == rows - 1 or not axes[min(r + 1, rows - 1), c_].get_visible()):
-            ax.set_xlabel("time in the recording (s)", fontsize=8)
-            ax.tick_params(labelbottom=True)
-    handles, labels = [], []
-    for ax in axes.flat:
-        for hd, lb in zip(*ax.get_legend_handles_labels()):
-            if lb not in labels:
-                handles.append(hd)
-                labels.append(lb)
+    handles, labels = _bottom_labels_and_legend(axes, rows, "time in the recording (s)")
     height = fig.get_figheight()  # inches: the title and the legend above the panels take 0.65
     fig.legend(handles, labels, loc="upper right", bbox_to_anchor=(0.99, 1.0 - 0.32 / height), fontsize=8, ncol=2,
                frameon=False)
