@@ -35,9 +35,7 @@ def test_every_recording_without_a_usable_rhythm_is_refused_with_a_true_reason(e
     wrong = [(r["recording"], r["methods"]["rsl"].get("reason") or f"learned {r['methods']['rsl']['period']:.3f} s")
              for r in rows if not r["trustworthy"]
              and (r["methods"]["rsl"]["learned"] or not r["methods"]["rsl"]["reason_true"])]
-    # Today one is not: a11_s08_e01 (two-hand wave, reference autocorrelation 0.41) repeats best
-    # over two waves in the retargeted angles and is learned at 2.04 s.
-    assert len(wrong) <= 1, wrong
+    assert not wrong, wrong
 
 
 def test_rsl_learns_the_trustworthy_recordings_at_their_period(evaluation):
@@ -45,10 +43,13 @@ def test_rsl_learns_the_trustworthy_recordings_at_their_period(evaluation):
     rsl = summary["methods"]["rsl"]
     missed = [(r["recording"], r["methods"]["rsl"].get("period"), r["reference_period"]) for r in rows
               if r["trustworthy"] and not r["methods"]["rsl"].get("within")]
-    # Measured: 21 of 26 within 5 % (was 9 of 29 recordings learned at all before the period
-    # estimate started round 0); fewer is a regression.
-    assert rsl["learned_within"] >= 21, missed
-    assert rsl["learned_within"] >= summary["methods"]["afs"]["learned_within"]
+    # Measured: 24 of 26 within 5 % (9 of 29 recordings were learned at all before round 0 started
+    # from the recording's own period estimate); fewer is a regression. The two missed:
+    # a02_s08_e02 (the loader keeps 1.4 s of 3.9 s: the shoulders are untracked for up to 1.3 s)
+    # and a01_s08_e02 (its repetition holds under 5 % of the retargeted arms' motion).
+    assert rsl["learned_within"] >= 24, missed
+    for other in ("fourier", "afs"):
+        assert rsl["learned_within"] >= summary["methods"][other]["learned_within"], other
 
 
 def test_refusals_name_the_rhythm_they_found(evaluation):
