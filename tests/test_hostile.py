@@ -851,3 +851,19 @@ def test_an_output_folder_inside_the_input_is_never_read_as_input(recordings, tm
     os.umask(mask)
     for name in ("a.pattern.json", "summary.json", "summary.csv", "manifest.json"):  # as `pcpg learn` would
         assert stat.S_IMODE(os.stat(out / name).st_mode) == 0o666 & ~mask, name
+
+
+@pytest.mark.parametrize("options, says", [
+    (dict(band=(1,)), "band must be two"), (dict(band=(2.0, 1.0)), "0 < low < high"),
+    (dict(seed=-1), "seed"), (dict(seed=2**70), "seed"), (dict(seed=1.5), "whole number"),
+    (dict(dt=1e-12), "dt"), (dict(record_interval=0), "record_interval"),
+    (dict(initial_oscillators=2000), "initial_oscillators"), (dict(gains={"eta": -1}), "gain eta"),
+    (dict(gains={"epsilon": float("nan")}), "gain epsilon"), (dict(max_rounds=1000), "max_rounds"),
+    (dict(method="pool", learn_time=1e9), "learn_time"), (dict(round_periods=float("inf")), "round_periods"),
+])
+def test_learning_options_are_checked_against_their_bounds(options, says):
+    import pcpg
+
+    t = np.arange(0.0, 10.0, 0.02)
+    with pytest.raises(pcpg.LearningError, match=says):
+        pcpg.learn(t, np.sin(2 * np.pi * t), **options)

@@ -167,6 +167,51 @@ def spread_frequencies(n: int, band_hz=DEFAULT_BAND_HZ) -> np.ndarray:
     return 2 * np.pi * np.geomspace(lo, hi, n)
 
 
+#: Bounds of the options that set the size of the work (docs/limits.md lists them with the rest).
+LIMITS = dict(dt=(1e-5, 0.05), oscillators=(1, 64), learn_time=(0.0, 1e5), max_rounds=(1, 100),
+              round_periods=(1.0, 1e4), seed=(0, 2**32 - 1))
+
+
+def _number(name, value, lo, hi, integer=False, open_low=False):
+    try:
+        v = int(value) if integer else float(value)
+    except (TypeError, ValueError, OverflowError):
+        raise LearningError(f"{name} must be a number, got {value!r}") from None
+    if integer and v != value:
+        raise LearningError(f"{name} must be a whole number, got {value!r}")
+    if (not integer and not np.isfinite(v)) or v > hi or v < lo or (open_low and v <= lo):
+        low = f"> {lo:g}" if open_low else f">= {lo:g}"
+        high = f"{hi:d}" if integer else f"{hi:g}"
+        raise LearningError(f"{name} must be {low} and <= {high}, got {value!r}")
+    return v
+
+
+def _check_options(band, gains, dt, record_interval, seed, oscillators, learn_time, initial_oscillators,
+                   max_oscillators, max_rounds, round_periods, tolerance):
+    """Checks every option against its bound before any work starts; returns the band as two floats."""
+    try:
+        lo, hi = (float(b) for b in band)
+    except (TypeError, ValueError):
+        raise LearningError(f"band must be two frequencies (low, high) in Hz, got {band!r}") from None
+    if not (0 < lo < hi and np.isfinite(hi)):
+        raise LearningError(f"band must satisfy 0 < low < high (Hz), got {band!r}")
+    for name, value in (gains or {}).items():
+        if isinstance(value, (int, float, np.floating, np.integer)) and not (np.isfinite(value) and value >= 0):
+            raise LearningError(f"gain {name} must be finite and >= 0, got {value!r}")
+    _number("dt", dt, *LIMITS["dt"])
+    _number("record_interval", record_interval, float(dt), 1e4)
+    _number("seed", seed, *LIMITS["seed"], integer=True)
+    for name, value in (("oscillators", oscillators), ("initial_oscillators", initial_oscillators),
+                        ("max_oscillators", max_oscillators)):
+        _number(name, value, *LIMITS["oscillators"], integer=True)
+    _number("learn_time", learn_time, *LIMITS["learn_time"], open_low=True)
+    _number("max_rounds", max_rounds, *LIMITS["max_rounds"], integer=True)
+    _number("round_periods", round_periods, *LIMITS["round_periods"])
+    _number("tolerance", tolerance, 0.0, 10.0, open_low=True)
+    return (lo, hi)
+
+
+
 def learn(
     time,
     signals,
@@ -212,7 +257,8 @@ def learn(
     learn_time : float
         Simulated learning time in seconds (``"pool"``); the recording is replayed as a loop.
     dt : float
-        Integration step (s).
+        Integration step (s), 1e-5 to 0.05 (:data:`LIMITS` holds every bound checked here;
+        docs/limits.md lists them).
     integrator : {"rk4", "auto", "euler"}
         RK4 by default. At |w| dt ~ 0.1 (the sixth harmonic of 3 Hz at 1 ms) Euler's phase error
         detunes the weaker harmonics by ~1e-4, and a detuned oscillator locks with a phase lag
@@ -227,14 +273,14 @@ def learn(
     reference_channel : int or str, optional
         Channel that carries the reference oscillator; default the one of largest deviation.
     record_interval : float
-        Simulated seconds between history records.
+        Simulated seconds between history records (at least ``dt``).
     progress : callable, optional
         Called with a dict ``{"stage", "simulated", "total", ...}`` as learning advances.
     source : dict, optional
         Stored in the pattern's provenance (e.g. the recording's path).
     initial_oscillators, max_oscillators : int
-        Oscillators per channel in round 0 (spread over ``band``, continued above it up to the
-        harmonic ceiling) and at most (``"rsl"``).
+        Oscillators per channel in round 0 (at the harmonics of the recording's period estimate,
+        up to the harmonic ceiling) and at most (``"rsl"``); 1 to 64.
     max_rounds : int
         Budget of repeated-suggestion rounds.
     tolerance : float
@@ -242,7 +288,8 @@ def learn(
     round_periods : float
         Length of each round after the first, in estimated periods.
     seed : int
-        Jitter of the round-0 spread; learning is deterministic for a seed.
+        Start phases of the round-0 oscillators (0 to 2^32 - 1); learning is deterministic for a
+        seed.
     **method_options
         Options of the baselines only (``"afs"``: harmonics, coupling, learning_rate,
         initial_frequency, splice_fraction; ``"fourier"``: period, harmonics, min_periodicity);
@@ -253,6 +300,8 @@ def learn(
     LearnResult
     """
     t, x, names = _as_signal(time, signals, names)
+    band = _check_options(band, gains, dt, record_interval, seed, oscillators, learn_time,
+                          initial_oscillators, max_oscillators, max_rounds, round_periods, tolerance)
     if integrator not in (*_INTEGRATORS, "auto"):
         raise LearningError(f"integrator must be one of {sorted([*_INTEGRATORS, 'auto'])}, got {integrator!r}")
     g = dict(gamma=8.0, mu=1.0, epsilon=0.9, eta=0.5, tau=2.0)
