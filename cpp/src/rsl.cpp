@@ -559,9 +559,10 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
     // A short loop (a few periods of a 2-5 s recording) is read over as many whole passes as
     // make up o.min_read_time, at most half the round: the amplitudes wander on the time scale
     // of the learning rate (seconds), and one 2 s pass does not average that out.
-    const double passes = std::max(1.0, std::min(std::ceil(o.min_read_time / loop_length),
-                                                 std::floor(0.5 * round_time / loop_length)));
-    const double tail = round == 0 ? short_tail : std::max(short_tail, passes * loop_length);
+    // A loop longer than half the round (a long recording) is read over half the round.
+    const double passes = std::min(std::ceil(o.min_read_time / loop_length), std::floor(0.5 * round_time / loop_length));
+    const double read = passes >= 1.0 ? passes * loop_length : 0.5 * round_time;
+    const double tail = round == 0 ? short_tail : std::max(short_tail, read);
     const double spacing = std::min(period_guess / 16.0, short_tail / 32.0);
     const int chunks = std::clamp(static_cast<int>(std::ceil(tail / spacing)), 32, 16384);
     // Whole steps only, so that the learner's clock and the replay stay together.
