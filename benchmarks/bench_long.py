@@ -5,7 +5,11 @@ Generated 10-joint recordings at 30 Hz (a 1.1 Hz rhythm with two harmonics and 5
 of rsl, and, as the baseline measured in the same run, of the offline Fourier fit. Repeated
 three times; the best and worst are reported (the machine is shared).
 
-Usage: python benchmarks/bench_long.py [--lengths 10,30,100,300,1000]
+Also the loader on a long depth-camera file: a generated MSR Action3D skeleton text of 100,000
+frames (about 75 MB), its wall time and the peak of Python's heap while loading (tracemalloc),
+against the file's size.
+
+Usage: python benchmarks/bench_long.py [--lengths 10,30,100,300,1000] [--loader-frames 100000]
 Writes benchmarks/results/bench_long.json.
 """
 
@@ -34,6 +38,31 @@ def recording(duration: float, rate: float = 30.0, channels: int = 10, seed: int
     return t, x + 0.05 * x.std() * rng.normal(size=x.shape)
 
 
+def measure_loader(frames: int) -> dict:
+    import tempfile
+    import tracemalloc
+
+    rng = np.random.default_rng(1)
+    base = np.zeros((20, 4))
+    base[:, 3] = 1.0
+    base[:, :3] = rng.uniform(-0.5, 0.5, (20, 3)) + [0.0, 0.0, 2.6]
+    t = np.arange(frames) / 15.0
+    with tempfile.TemporaryDirectory() as d:
+        path = Path(d) / "long_skeleton3D.txt"
+        a = np.repeat(base[None], frames, axis=0)
+        a[:, 7:13, 1] += 0.2 * np.sin(2 * np.pi * 1.0 * t)[:, None]  # elbows, wrists, hands wave
+        np.savetxt(path, a.reshape(-1, 4), fmt="%.6f")
+        size = path.stat().st_size
+        tracemalloc.start()
+        start = time.perf_counter()
+        demo = pcpg.load_demonstration(path)
+        wall = time.perf_counter() - start
+        peak = tracemalloc.get_traced_memory()[1]
+        tracemalloc.stop()
+    return dict(frames=frames, file_mb=size / 1e6, wall_s=wall, peak_heap_mb=peak / 1e6,
+                peak_over_file=peak / size, demonstration_frames=demo.n_frames)
+
+
 def timed(f, repeats=3):
     times = []
     for _ in range(repeats):
@@ -46,6 +75,7 @@ def timed(f, repeats=3):
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--lengths", default="10,30,100,300,1000")
+    ap.add_argument("--loader-frames", type=int, default=100_000)
     ap.add_argument("-o", "--output", type=Path, default=HERE / "results" / "bench_long.json")
     args = ap.parse_args(argv)
     rows = []
@@ -63,7 +93,10 @@ def main(argv=None) -> int:
               f"({row['rsl_rounds']} rounds, {row['rsl_frequency_hz']:.4f} Hz)  fourier {fou_best:6.3f} s", flush=True)
     first, last = rows[0], rows[-1]
     growth = (last["rsl_s"][0] / first["rsl_s"][0]) / (last["frames"] / first["frames"])
-    result = dict(benchmark="bench_long", date=time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+    loader = measure_loader(args.loader_frames)
+    print(f"loader: {loader['frames']} frames, {loader['file_mb']:.0f} MB file, {loader['wall_s']:.1f} s, "
+          f"peak heap {loader['peak_heap_mb']:.0f} MB", flush=True)
+    result = dict(benchmark="bench_long", loader=loader, date=time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
                   machine=platform.machine(), python=platform.python_version(), pcpg=pcpg.__version__,
                   rows=rows, rsl_cost_growth_over_frames_growth=growth)
     args.output.parent.mkdir(parents=True, exist_ok=True)

@@ -463,3 +463,18 @@ def test_declared_units_are_reported(tmp_path):
     assert auto.source["units"] == "mm" and not auto.source["units_declared"]
     assert declared.source["units"] == "cm" and declared.source["units_declared"]
     assert np.array_equal(auto.angles, declared.angles)  # angles are scale-free
+
+
+def test_msr_fast_parse_equals_the_careful_one(tmp_path):
+    # A plain file is parsed in one pass; a comment sends it through the line-by-line parse,
+    # which names a bad line. Both must read the same numbers.
+    from pcpg.loaders.msr import _fast_rows, parse_msr3d
+
+    rng = np.random.default_rng(0)
+    rows = np.column_stack([rng.normal(size=(20 * 12, 3)), rng.uniform(0, 1, 20 * 12)])
+    text = "\n".join(" ".join(f"{v:.6f}" for v in r) for r in rows) + "\n"
+    assert _fast_rows(text) is not None and _fast_rows("# note\n" + text) is None
+    fast, careful = parse_msr3d(text), parse_msr3d("# note\n" + text)
+    for name in fast.points:
+        assert np.array_equal(fast.points[name], careful.points[name])
+        assert np.array_equal(fast.confidence[name], careful.confidence[name])

@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import DemonstrationError
-from ._common import MIN_FRAMES, PointRecording, data_lines, parse_floats, read_text, split_fields
+from ._common import MAX_ABS_VALUE, MIN_FRAMES, PointRecording, data_lines, parse_floats, read_text, split_fields
 
 __all__ = ["read_msr3d", "parse_msr3d", "MSR_JOINTS", "DEFAULT_FRAME_RATE"]
 
@@ -30,22 +30,44 @@ MSR_JOINTS = (
 _USED = ("LShoulder", "RShoulder", "Neck", "Spine", "Hips", "LElbow", "RElbow", "LWrist", "RWrist", "LHand", "RHand", "Head", "LHip", "RHip")
 
 
+def _fast_rows(text: str) -> np.ndarray | None:
+    """All values of a plain file (numbers separated by white space, four a line, no comments, no
+    underscores) as an (n, 4) array, parsed in one pass: a line-by-line parse holds every value
+    as a Python float and took 1.8 GB for a 138 MB file. None when the file is not that plain;
+    the careful parse then says which line is wrong."""
+    if "#" in text or "_" in text or "," in text or ";" in text:
+        return None
+    lines = text.count("\n") + (0 if text.endswith("\n") else 1)
+    try:
+        values = np.fromstring(text, dtype=float, sep=" ")
+    except ValueError:
+        return None
+    if values.size != 4 * lines or not np.all(np.isfinite(values)) or np.any(np.abs(values) > MAX_ABS_VALUE):
+        return None
+    return values.reshape(-1, 4)
+
+
 def parse_msr3d(text: str, path=None, *, frame_rate: float | None = None) -> PointRecording:
-    rows, lines = [], []
-    for ln, s in data_lines(text):
-        f = split_fields(s)
-        if len(f) != 4:
-            raise DemonstrationError(f"expected 4 columns 'x y z c', found {len(f)}", path=path, line=ln)
-        rows.append(parse_floats(f, path, ln))
-        lines.append(ln)
-    n = len(rows)
+    a = _fast_rows(text)
+    lines = None
+    if a is None:
+        rows, lines = [], []
+        for ln, s in data_lines(text):
+            f = split_fields(s)
+            if len(f) != 4:
+                raise DemonstrationError(f"expected 4 columns 'x y z c', found {len(f)}", path=path, line=ln)
+            rows.append(parse_floats(f, path, ln))
+            lines.append(ln)
+        a = np.asarray(rows, dtype=float).reshape(-1, 4)
+        del rows
+    n = a.shape[0]
     if n == 0:
         raise DemonstrationError("no data lines", path=path)
     if n % N_JOINTS:
         raise DemonstrationError(
             f"{n} joint lines is not a whole number of {N_JOINTS}-joint frames (last frame incomplete)", path=path
         )
-    a = np.asarray(rows, dtype=float).reshape(-1, N_JOINTS, 4)
+    a = a.reshape(-1, N_JOINTS, 4)
     T = a.shape[0]
     if T < MIN_FRAMES:
         raise DemonstrationError(f"too few frames ({T}); need at least {MIN_FRAMES}", path=path)
@@ -53,7 +75,8 @@ def parse_msr3d(text: str, path=None, *, frame_rate: float | None = None) -> Poi
     bad = np.flatnonzero((conf < 0) | (conf > 1))
     if bad.size:
         k = int(bad[0])
-        raise DemonstrationError(f"confidence {conf.flat[k]:g} outside [0, 1]", path=path, line=lines[k])
+        raise DemonstrationError(f"confidence {conf.flat[k]:g} outside [0, 1]", path=path,
+                                 line=lines[k] if lines is not None else k + 1)
     rate = DEFAULT_FRAME_RATE if frame_rate is None else float(frame_rate)
     time = np.arange(T) / rate
     points, confidence = {}, {}
