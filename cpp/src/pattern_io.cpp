@@ -193,6 +193,19 @@ Result save_pattern(const Pattern& pattern, const std::string& path, std::string
     if (message) *message = path + ": " + e.what();
     return Result::InvalidArgument;
   }
+  // A symbolic link, a device, a FIFO or a directory at `path` is refused, never replaced by
+  // the rename (the Python side's rule, pcpg._files).
+  {
+    std::error_code ec;
+    const std::filesystem::file_status st = std::filesystem::symlink_status(path, ec);
+    if (!ec && std::filesystem::exists(st) && !std::filesystem::is_regular_file(st)) {
+      const char* kind = std::filesystem::is_symlink(st) ? "a symbolic link"
+                         : std::filesystem::is_directory(st) ? "a directory"
+                         : "not a regular file (a device, FIFO or socket)";
+      if (message) *message = path + ": is " + std::string(kind) + "; refusing to replace it";
+      return Result::FileError;
+    }
+  }
   const std::string tmp = path + ".tmp";
   {
     std::ofstream file(tmp, std::ios::binary | std::ios::trunc);

@@ -157,6 +157,32 @@ TEST(PatternIO, FileErrorsNameThePath) {
   fs::remove_all(dir);
 }
 
+TEST(PatternIO, SaveRefusesToReplaceWhatIsNotARegularFile) {
+  const fs::path dir = temp_dir();
+  const Ptr p = pcpg_test::random_pattern(1, 1, 2);
+  std::string message;
+  // A symbolic link (to a file the user cares about) stays a link, and its target is untouched.
+  const fs::path target = dir / "precious.txt";
+  std::ofstream(target) << "keep";
+  const fs::path link = dir / "link.json";
+  fs::create_symlink(target, link);
+  EXPECT_EQ(pcpg::save_pattern(*p, link.string(), &message), Result::FileError);
+  EXPECT_NE(message.find("symbolic link"), std::string::npos) << message;
+  EXPECT_TRUE(fs::is_symlink(fs::symlink_status(link)));
+  std::ifstream in(target);
+  std::string kept;
+  in >> kept;
+  EXPECT_EQ(kept, "keep");
+  // A directory is refused too, and no temporary file is left beside either.
+  const fs::path sub = dir / "folder.json";
+  fs::create_directory(sub);
+  EXPECT_EQ(pcpg::save_pattern(*p, sub.string(), &message), Result::FileError);
+  EXPECT_NE(message.find("directory"), std::string::npos) << message;
+  EXPECT_FALSE(fs::exists(link.string() + ".tmp"));
+  EXPECT_FALSE(fs::exists(sub.string() + ".tmp"));
+  fs::remove_all(dir);
+}
+
 TEST(PatternIO, NonUtf8NameIsAnErrorNotACrash) {
   const Pattern p(1.0, {{"bad\xff\xfename", 0.0, {{1, 1.0, 0.0}}}});
   EXPECT_THROW(pcpg::pattern_to_json(p), std::invalid_argument);
@@ -309,7 +335,7 @@ TEST(PatternIO, FuzzNeverCrashes) {
 
 TEST(PatternIO, ProvenanceThatIsNotAJsonObjectIsKeptAsText) {
   const auto p = pcpg_test::random_pattern(1, 2, 3);
-  for (const std::string text : {std::string("recorded on the lab PC"), std::string("[1, 2]"),
+  for (const std::string& text : {std::string("recorded on the lab PC"), std::string("[1, 2]"),
                                  std::string("{\"a\":") + std::string(600, '[') + std::string(600, ']') + "}"}) {
     const pcpg::Pattern q(p->fundamental(), p->all_channels(), text);
     Ptr back;
