@@ -252,6 +252,9 @@ void splice_loop(const SignalView& s, const Normalization& norm, double period, 
   *loop_length = std::max(1, periods) * period;
   for (int n_p = std::max(2, periods); n_p >= std::max(2, periods - 1); --n_p) {
     span = std::clamp(ng - 1 - static_cast<int>(std::lround(n_p * period / h)), 2, quarter);
+    // Prefer longer windows: they hold more of the demonstration (a loop of two of a
+    // recording's three periods leaves a third of it unlearned).
+    const double longer = static_cast<double>(periods) / n_p;
     for (int li = static_cast<int>(std::floor(n_p * period * 0.97 / h)); li <= static_cast<int>(std::ceil(n_p * period * 1.03 / h)); ++li) {
       // The seam decides the length only where it clearly prefers one: on a noisy recording
       // every length has about the same seam, and the window's edge, 3 % off, would win by
@@ -261,9 +264,6 @@ void splice_loop(const SignalView& s, const Normalization& norm, double period, 
       const double off = (li * h / (n_p * period) - 1.0) / 0.01;
       const double prior = 1.0 + off * off;
       for (int si = 0; si + li + span < ng; si += std::max(1, span / 4)) {
-        // Prefer longer windows: they hold more of the demonstration (a loop of two of a
-        // recording's three periods leaves a third of it unlearned).
-        const double longer = static_cast<double>(periods) / n_p;
         const double seam = seam_of(si, li) * longer * longer * prior;
         if (seam < best) {
           best = seam;
@@ -378,13 +378,6 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
   for (int c = 0; c < C; ++c)
     if (!norm.constant[c]) active.push_back(c);
   if (active.empty()) return fail(Result::NoRhythm, "no periodic component found: every channel is constant");
-  // Each channel's share of the motion (variance in its own units, largest = 1). Learning runs
-  // on normalised signals; deciding the fundamental, the periodicity and the overall error of a
-  // multi-joint demonstration weighs the joints by how much they move.
-  Eigen::VectorXd weight = Eigen::VectorXd::Zero(C);
-  for (int c : active) weight[c] = norm.scale[c] * norm.scale[c];
-  weight /= weight.maxCoeff();
-
   // The first estimate of the fundamental comes from the recording itself (its autocorrelation,
   // pcpg/metrics.hpp), not from the oscillators on the loop: a short recording replayed as a loop
   // has spectral lines at multiples of 1 / D that round 0 would lock onto. The estimate also
@@ -412,10 +405,11 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
     return fail(Result::NoRhythm, "no periodic component found: the repetition (" + rhythm_text + ") holds only " +
                                       fmt(100.0 * estimate.share, 3) + " % of the motion (at least " +
                                       fmt(100.0 * o.min_share, 3) + " % needed); the rest does not repeat");
-  // From here on the joints count by how much they carry the rhythm: their share of the motion
-  // times their periodicity squared. A joint that moves without the rhythm is learned (its
-  // offset and whatever components it has) but does not vote on the fundamental, the
-  // periodicity or the error.
+  // Learning runs on normalised signals; deciding the fundamental, the periodicity and the
+  // overall error of a multi-joint demonstration weighs the joints by how much they carry the
+  // rhythm: their share of the motion times their repeat quality squared. A joint that moves
+  // without the rhythm is learned (its offset and whatever components it has) but does not vote.
+  Eigen::VectorXd weight = Eigen::VectorXd::Zero(C);
   for (int c : active) weight[c] = estimate.channel_weight[static_cast<size_t>(c)];
   const double w_estimate = kTwoPi / estimate.period;
 
