@@ -148,7 +148,8 @@ PYBIND11_MODULE(_core, m) {
       .def_readwrite("max_lag_fraction", &pcpg::PeriodOptions::max_lag_fraction)
       .def_readwrite("points_per_fastest_period", &pcpg::PeriodOptions::points_per_fastest_period)
       .def_readwrite("refine_range", &pcpg::PeriodOptions::refine_range)
-      .def_readwrite("fit_harmonics", &pcpg::PeriodOptions::fit_harmonics);
+      .def_readwrite("fit_harmonics", &pcpg::PeriodOptions::fit_harmonics)
+      .def_readwrite("carrier_weight", &pcpg::PeriodOptions::carrier_weight);
 
   py::class_<pcpg::PeriodEstimate>(m, "PeriodEstimate")
       .def_readonly("found", &pcpg::PeriodEstimate::found)
@@ -159,6 +160,7 @@ PYBIND11_MODULE(_core, m) {
       .def_readonly("duration", &pcpg::PeriodEstimate::duration)
       .def_readonly("channel_periodicity", &pcpg::PeriodEstimate::channel_periodicity)
       .def_readonly("channel_weight", &pcpg::PeriodEstimate::channel_weight)
+      .def_readonly("carriers", &pcpg::PeriodEstimate::carriers)
       .def_readonly("acf", &pcpg::PeriodEstimate::acf)
       .def_readonly("lag_step", &pcpg::PeriodEstimate::lag_step)
       .def_readonly("reason", &pcpg::PeriodEstimate::reason);

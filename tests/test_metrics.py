@@ -38,7 +38,7 @@ def test_joints_without_the_rhythm_do_not_veto_it():
     x[:, 7] += 0.3 * np.sin(2 * np.pi * 0.9 * t + 2.0) + 0.1 * np.sin(2 * np.pi * 1.8 * t)
     e = estimate_period(t, x)
     assert e.found and e.period == pytest.approx(1 / 0.9, rel=0.03)
-    assert set(e.carriers([f"j{c}" for c in range(10)], threshold=0.25)) <= {"j2", "j7"}
+    assert set(e.carriers([f"j{c}" for c in range(10)])) <= {"j2", "j7"}
     assert np.argmax(e.channel_weight) in (2, 7)
     assert 0.0 <= e.share <= 1.0 and -1.0 <= e.strength <= 1.0
 

@@ -194,12 +194,18 @@ PeriodEstimate estimate_period(const SignalView& s, const PeriodOptions& o) {
   // period is refined by the frequency whose least-squares Fourier fit leaves the smallest
   // residual over the whole recording (within refine_range of the peak), the joints weighted by
   // how much they carry the rhythm there. A short recording gains most: its peak is broad.
-  if (o.refine_range > 0.0 && o.fit_harmonics >= 1) {
-    Eigen::VectorXd fit_weight = Eigen::VectorXd::Zero(C);
+  // How much each channel carries a repetition at `at` (grid steps): motion times repeat quality
+  // squared (not normalised).
+  const auto carrying = [&](double at) {
+    Eigen::VectorXd w = Eigen::VectorXd::Zero(C);
     for (int c : active) {
-      const double q = repeat_quality(r[static_cast<size_t>(c)], lag);
-      fit_weight[c] = motion[c] * q * q;
+      const double q = repeat_quality(r[static_cast<size_t>(c)], at);
+      w[c] = motion[c] * q * q;
     }
+    return w;
+  };
+  if (o.refine_range > 0.0 && o.fit_harmonics >= 1) {
+    const Eigen::VectorXd fit_weight = carrying(lag);
     // At most ~8192 samples: a long recording is decimated for the fit.
     const int stride = std::max(1, (n + 8191) / 8192);
     const Eigen::Index kept = (n + stride - 1) / stride;
@@ -210,22 +216,21 @@ PeriodEstimate estimate_period(const SignalView& s, const PeriodOptions& o) {
     const int harmonics = std::clamp(static_cast<int>(std::floor(0.9 * kPi / (hs * w0 * (1.0 + o.refine_range)))), 1,
                                      o.fit_harmonics);
     const int points = 61;
-    double best_w = w0, best_cost = 1e300;
-    std::vector<double> grid(points), cost(points);
+    const auto grid = [&](int i) { return w0 * (1.0 - o.refine_range + 2.0 * o.refine_range * i / (points - 1)); };
+    int best = 0;
+    double best_cost = 1e300;
     for (int i = 0; i < points; ++i) {
-      grid[static_cast<size_t>(i)] = w0 * (1.0 - o.refine_range + 2.0 * o.refine_range * i / (points - 1));
-      cost[static_cast<size_t>(i)] = fit_residual(sub, fit_weight, hs, grid[static_cast<size_t>(i)], harmonics);
-      if (cost[static_cast<size_t>(i)] < best_cost) {
-        best_cost = cost[static_cast<size_t>(i)];
-        best_w = grid[static_cast<size_t>(i)];
+      const double cost = fit_residual(sub, fit_weight, hs, grid(i), harmonics);
+      if (cost < best_cost) {
+        best_cost = cost;
+        best = i;
       }
     }
-    const int i = static_cast<int>(std::find(grid.begin(), grid.end(), best_w) - grid.begin());
     // A minimum at the edge of the range is no refinement: the fit prefers another period.
-    if (i > 0 && i < points - 1) {
+    if (best > 0 && best < points - 1) {
       const double w = detail::golden_section_min(
-          [&](double ww) { return fit_residual(sub, fit_weight, hs, ww, harmonics); },
-          grid[static_cast<size_t>(i - 1)], grid[static_cast<size_t>(i + 1)], 1e-9 * w0);
+          [&](double ww) { return fit_residual(sub, fit_weight, hs, ww, harmonics); }, grid(best - 1), grid(best + 1),
+          1e-9 * w0);
       lag = kTwoPi / w / h;
     }
   }
@@ -234,18 +239,20 @@ PeriodEstimate estimate_period(const SignalView& s, const PeriodOptions& o) {
   e.cycles = D / e.period;
   e.strength = std::clamp(at_lag(comb, lag), -1.0, 1.0);
   double repeated = 0.0, total = 0.0;
-  Eigen::VectorXd carry = Eigen::VectorXd::Zero(C);
   for (int c : active) {
     const auto& rc = r[static_cast<size_t>(c)];
     e.channel_periodicity[static_cast<size_t>(c)] = std::clamp(at_lag(rc, lag), -1.0, 1.0);
-    const double q = repeat_quality(rc, lag);
-    repeated += motion[c] * q;
+    repeated += motion[c] * repeat_quality(rc, lag);
     total += motion[c];
-    carry[c] = motion[c] * q * q;
   }
   e.share = total > 0.0 ? std::clamp(repeated / total, 0.0, 1.0) : 0.0;
+  Eigen::VectorXd carry = carrying(lag);
   if (carry.maxCoeff() > 0.0) carry /= carry.maxCoeff();
-  for (int c = 0; c < C; ++c) e.channel_weight[static_cast<size_t>(c)] = carry[c];
+  for (int c = 0; c < C; ++c) {
+    e.channel_weight[static_cast<size_t>(c)] = carry[c];
+    if (carry[c] >= o.carrier_weight) e.carriers.push_back(c);
+  }
+  std::stable_sort(e.carriers.begin(), e.carriers.end(), [&](int a, int b) { return carry[a] > carry[b]; });
   return e;
 }
 

@@ -328,15 +328,10 @@ std::string periods_text(double cycles) {
   return os.str();
 }
 
-/// "LShoulderRoll, RShoulderRoll": the channels that carry the rhythm most (weight >= 0.25 of
-/// the largest), strongest first, at most four.
+/// "LShoulderRoll, RShoulderRoll": the channels that carry the rhythm, strongest first, at most
+/// four named.
 std::string carriers(const PeriodEstimate& e, const std::vector<std::string>& names) {
-  std::vector<int> order;
-  for (size_t c = 0; c < e.channel_weight.size(); ++c)
-    if (e.channel_weight[c] >= 0.25) order.push_back(static_cast<int>(c));
-  std::sort(order.begin(), order.end(), [&](int a, int b) {
-    return e.channel_weight[static_cast<size_t>(a)] > e.channel_weight[static_cast<size_t>(b)];
-  });
+  const std::vector<int>& order = e.carriers;
   std::string out;
   for (size_t i = 0; i < order.size() && i < 4; ++i) {
     if (i > 0) out += ", ";

@@ -47,6 +47,9 @@ class PeriodEstimate:
     channel_weight : ndarray, shape (C,)
         How much each channel carries the rhythm: share of the motion times its periodicity
         squared, largest 1.
+    carrier_channels : tuple of int
+        The channels that carry the rhythm (weight >= 0.25), strongest first: the ones the
+        learner's messages name.
     lags, acf : ndarray, shape (L,)
         The combined autocorrelation against lag (s), for plots, up to the longest lag examined
         (at most the band's longest period and three quarters of the recording). Also when no
@@ -64,6 +67,7 @@ class PeriodEstimate:
     duration: float
     channel_periodicity: np.ndarray
     channel_weight: np.ndarray
+    carrier_channels: tuple
     lags: np.ndarray
     acf: np.ndarray
     reason: str
@@ -72,10 +76,9 @@ class PeriodEstimate:
     def frequency_hz(self) -> float | None:
         return None if self.period is None else 1.0 / self.period
 
-    def carriers(self, names, threshold: float = 0.25) -> list[str]:
-        """Names of the channels whose weight is at least ``threshold``, strongest first."""
-        order = np.argsort(-self.channel_weight, kind="stable")
-        return [str(names[i]) for i in order if self.channel_weight[i] >= threshold]
+    def carriers(self, names) -> list[str]:
+        """Names of the channels that carry the rhythm (:attr:`carrier_channels`), strongest first."""
+        return [str(names[i]) for i in self.carrier_channels]
 
 
 def estimate_period(time, signals, band=(0.2, 5.0)) -> PeriodEstimate:
@@ -130,6 +133,7 @@ def estimate_period(time, signals, band=(0.2, 5.0)) -> PeriodEstimate:
         duration=float(e.duration),
         channel_periodicity=np.asarray(e.channel_periodicity, dtype=float),
         channel_weight=np.asarray(e.channel_weight, dtype=float),
+        carrier_channels=tuple(int(c) for c in e.carriers),
         lags=np.arange(acf.size) * float(e.lag_step),
         acf=acf,
         reason=str(e.reason),

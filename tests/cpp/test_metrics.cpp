@@ -63,6 +63,16 @@ TEST(EstimatePeriod, ChannelsWithoutTheRhythmDoNotVetoIt) {
   EXPECT_NEAR(e.period, 1.0 / 1.2, 0.02);
   for (int c = 2; c < 8; ++c) EXPECT_LT(e.channel_weight[static_cast<size_t>(c)], 0.25) << c;
   EXPECT_GT(std::max(e.channel_weight[0], e.channel_weight[1]), 0.99);
+  // The carriers are the channels of weight >= 0.25, strongest first.
+  ASSERT_FALSE(e.carriers.empty());
+  EXPECT_LT(e.carriers.front(), 2);
+  for (size_t i = 0; i < e.carriers.size(); ++i) {
+    EXPECT_GE(e.channel_weight[static_cast<size_t>(e.carriers[i])], 0.25);
+    if (i > 0) {
+      EXPECT_GE(e.channel_weight[static_cast<size_t>(e.carriers[i - 1])],
+                e.channel_weight[static_cast<size_t>(e.carriers[i])]);
+    }
+  }
 }
 
 TEST(EstimatePeriod, ConstantAndNoiseAreNotRhythms) {

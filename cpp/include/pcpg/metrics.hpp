@@ -47,6 +47,8 @@ struct PeriodOptions {
   double refine_range = 0.03;
   /// ... with a Fourier fit of this many harmonics (fewer when the grid cannot hold them).
   int fit_harmonics = 10;
+  /// A channel "carries" the rhythm when its channel_weight is at least this.
+  double carrier_weight = 0.25;
 };
 
 /// What estimate_period found. A period is reported whenever the combined autocorrelation has a
@@ -66,6 +68,8 @@ struct PeriodEstimate {
   /// Per channel: share of the motion times its repeat quality at the period squared, largest = 1;
   /// how much the channel carries the rhythm (0 for constant channels or without a period).
   std::vector<double> channel_weight;
+  /// The channels that carry the rhythm (channel_weight >= carrier_weight), strongest first.
+  std::vector<int> carriers;
   /// The combined autocorrelation on the grid: lag_step s apart from lag 0, up to the longest lag
   /// examined. Also when nothing repeats (the joints then weighted by their motion alone); empty
   /// only when the signal is invalid, constant, or too short for the band.
