@@ -11,6 +11,17 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
+
+def has_dartpy() -> bool:
+    try:
+        import dartpy  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+needs_dart = pytest.mark.skipif(not has_dartpy(), reason="dartpy is not installed")
 
 # Drumming: both arms anti-phase, ~1.7 Hz; shoulder pitch and elbow roll carry most of the
 # motion (they lift and drop the sticks together), the other joints move a little.

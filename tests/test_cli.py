@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from sim_helpers import needs_dart
 
 from pcpg.builtin_demo import write_default_recording
 
@@ -23,17 +24,6 @@ from pcpg.builtin_demo import write_default_recording
 def run(*args, cwd=None, timeout=120):
     return subprocess.run([sys.executable, "-m", "pcpg", *map(str, args)], capture_output=True, text=True,
                           cwd=cwd, timeout=timeout)
-
-
-def _has_dartpy() -> bool:
-    try:
-        import dartpy  # noqa: F401
-    except ImportError:
-        return False
-    return True
-
-
-needs_dart = pytest.mark.skipif(not _has_dartpy(), reason="dartpy is not installed")
 
 
 @pytest.fixture(scope="module")

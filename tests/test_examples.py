@@ -9,16 +9,9 @@ import time
 from pathlib import Path
 
 import pytest
+from sim_helpers import needs_dart
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
-
-
-def _has_dartpy() -> bool:
-    try:
-        import dartpy  # noqa: F401
-    except ImportError:
-        return False
-    return True
 
 
 def run_example(name, *args, timeout=120):
@@ -72,7 +65,7 @@ def test_02_modulate_playback(tmp_path):
     assert "speed x1.5" in r.stdout and "amplitude x0.5" in r.stdout
 
 
-@pytest.mark.skipif(not _has_dartpy(), reason="dartpy is not installed")
+@needs_dart
 def test_03_simulate(tmp_path):
     r, seconds = run_example("03_simulate.py", "-o", tmp_path, "--duration", "2")
     assert r.returncode == 0, r.stderr

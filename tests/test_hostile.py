@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from sim_helpers import needs_dart
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -30,17 +31,6 @@ from pcpg.cli import main
 from pcpg.errors import OutputFileError, PcpgError
 
 ROOT = os.geteuid() == 0 if hasattr(os, "geteuid") else False
-
-
-def _has_dartpy() -> bool:
-    try:
-        import dartpy  # noqa: F401
-    except ImportError:
-        return False
-    return True
-
-
-needs_dart = pytest.mark.skipif(not _has_dartpy(), reason="dartpy is not installed")
 
 
 def cli(capsys, *args):
