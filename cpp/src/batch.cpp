@@ -158,7 +158,7 @@ Normalization compute_normalization(const SignalView& s) {
 }
 
 Result integrate(Learner& learner, const SignalView& signal, const BatchOptions& o, History* history,
-                 const ProgressFunction& progress, std::string* message) {
+                 const ProgressFunction& progress, std::string* message, const SampleFunction& sample) {
   const int n = learner.oscillators(), channels = learner.channels();
   History scratch;
   History* h = history ? history : &scratch;
@@ -190,7 +190,7 @@ Result integrate(Learner& learner, const SignalView& signal, const BatchOptions&
   const Result r = detail::drive_loop(
       signal, channels, learner.options().integrator == Integrator::RK4, o, "learner",
       [&](const double* b, const double* m, const double* e, double dt) { return learner.step(b, m, e, dt); }, record,
-      explain, progress, message, &made, &planned);
+      explain, progress, message, &made, &planned, sample);
   if (history) {
     if (!sized) detail::size_history(h, 0, n, channels);
     detail::trim_history(h, made);

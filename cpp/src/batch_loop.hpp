@@ -34,7 +34,8 @@ inline void size_history(History* h, long records, int columns, int channels) {
 template <class Step, class Record, class Explain>
 Result drive_loop(const SignalView& signal, int channels, bool rk4, const BatchOptions& o, const char* model,
                   Step&& step, Record&& record, Explain&& explain, const ProgressFunction& progress,
-                  std::string* message, long* records_made, long* records_planned) {
+                  std::string* message, long* records_made, long* records_planned,
+                  const SampleFunction& on_sample = {}) {
   Result r = validate(signal, message);
   if (!ok(r)) return r;
   if (signal.channels != channels) {
@@ -61,6 +62,9 @@ Result drive_loop(const SignalView& signal, int channels, bool rk4, const BatchO
       o.record_interval > 0.0 ? std::max(1L, static_cast<long>(std::llround(o.record_interval / o.dt))) : 0;
   const long progress_every =
       o.progress_interval > 0.0 ? std::max(1L, static_cast<long>(std::llround(o.progress_interval / o.dt))) : 0;
+  const long sample_every =
+      on_sample && o.sample_interval > 0.0 ? std::max(1L, static_cast<long>(std::llround(o.sample_interval / o.dt))) : 0;
+  const long sample_from = std::max(0L, static_cast<long>(std::llround(o.sample_start / o.dt)));
   *records_planned = record_every ? steps / record_every + 1 : 0;
   *records_made = 0;
   auto write = [&]() {
@@ -99,6 +103,8 @@ Result drive_loop(const SignalView& signal, int channels, bool rk4, const BatchO
       return r;
     }
     if (record_every && (k + 1) % record_every == 0) write();
+    if (sample_every && k + 1 > sample_from && (k + 1 - sample_from) % sample_every == 0)
+      on_sample((k + 1 - sample_from) / sample_every - 1);
     if (progress && progress_every && (k + 1) % progress_every == 0) {
       if (!progress(static_cast<double>(k + 1) * o.dt, o.duration)) {
         say(message, "cancelled by the progress callback");

@@ -58,6 +58,10 @@ struct BatchOptions {
   double loop_length = 0.0;       ///< loop window length (s); <= 0: up to the last sample
   double progress_interval = 1.0; ///< simulated seconds between progress callbacks
   double time_offset = 0.0;       ///< simulated s already spent on this loop (where the replay resumes)
+  /// Sampling hook (integrate's `sample` argument): called after every sample_interval of
+  /// simulated time from sample_start on (both rounded to whole steps); <= 0: never.
+  double sample_start = 0.0;
+  double sample_interval = 0.0;
 };
 
 /// Learner state sampled every record_interval of simulated time. frequency (rad/s), amplitude
@@ -71,14 +75,18 @@ struct History {
 /// Called with (simulated seconds done, total); return false to cancel.
 using ProgressFunction = std::function<bool(double, double)>;
 
+/// Called with the index of the sample (0, 1, ...) when the integration reaches it; the learner
+/// can be read there (BatchOptions::sample_start, sample_interval).
+using SampleFunction = std::function<void(long)>;
+
 /// Integrates the learner over the demonstration replayed as a loop for options.duration
 /// simulated seconds, with the teaching value interpolated at the integration rate (and at the
 /// half steps for RK4) by the demonstration's cubic spline (its slopes from the signal, or
 /// computed once per call). The learner continues from its current state. Memory is bounded by
 /// the history (records x oscillators) and the slopes (samples x channels), never by the number
-/// of steps.
+/// of steps. `sample`, when given, is called at the sampling instants of the options.
 Result integrate(Learner& learner, const SignalView& signal, const BatchOptions& options,
                  History* history = nullptr, const ProgressFunction& progress = {},
-                 std::string* message = nullptr);
+                 std::string* message = nullptr, const SampleFunction& sample = {});
 
 }  // namespace pcpg
