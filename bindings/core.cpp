@@ -20,6 +20,13 @@ using pcpg_bindings::check;
 using pcpg_bindings::RowMatrix;
 using pcpg_bindings::view;
 
+/// learn_rsl's return value in Python: the core's result code and message beside its result.
+struct RslOutcome {
+  pcpg::Result status = pcpg::Result::Ok;
+  std::string message;
+  pcpg::RslResult result;
+};
+
 py::tuple components_array(const pcpg::Channel& ch) {
   py::array_t<double> a({static_cast<py::ssize_t>(ch.components.size()), static_cast<py::ssize_t>(3)});
   auto m = a.mutable_unchecked<2>();
@@ -270,6 +277,16 @@ PYBIND11_MODULE(_core, m) {
       .def_readwrite("seed", &pcpg::RslOptions::seed)
       .def_readwrite("record_interval", &pcpg::RslOptions::record_interval);
 
+  py::enum_<pcpg::StopReason>(m, "StopReason")
+      .value("CONTINUE", pcpg::StopReason::Continue)
+      .value("CONVERGED", pcpg::StopReason::Converged)
+      .value("NO_IMPROVEMENT", pcpg::StopReason::NoImprovement)
+      .value("ROUND_BUDGET", pcpg::StopReason::RoundBudget)
+      .value("FUNDAMENTAL_LOST", pcpg::StopReason::FundamentalLost)
+      .value("NO_FUNDAMENTAL", pcpg::StopReason::NoFundamental)
+      .value("TOO_SHORT", pcpg::StopReason::TooShort)
+      .def_property_readonly("key", [](pcpg::StopReason r) { return std::string(pcpg::to_string(r)); });
+
   py::class_<pcpg::RslRound>(m, "RslRound")
       .def_readonly("index", &pcpg::RslRound::index)
       .def_readonly("start_time", &pcpg::RslRound::start_time)
@@ -289,18 +306,31 @@ PYBIND11_MODULE(_core, m) {
       .def_readonly("loop_error", &pcpg::RslRound::loop_error)
       .def_readonly("tempo_deviation", &pcpg::RslRound::tempo_deviation)
       .def_readonly("tempo_warped", &pcpg::RslRound::tempo_warped)
+      .def_readonly("stop", &pcpg::RslRound::stop)
       .def_readonly("decision", &pcpg::RslRound::decision)
       .def_readonly("history", &pcpg::RslRound::history)
       .def_readonly("history_channel", &pcpg::RslRound::history_channel);
+
+  // What learn_rsl returns: the result code and message of the core beside its RslResult.
+  py::class_<RslOutcome>(m, "RslOutcome")
+      .def_readonly("status", &RslOutcome::status)
+      .def_readonly("message", &RslOutcome::message)
+      .def_property_readonly("pattern", [](const RslOutcome& o) -> py::object {
+        if (!pcpg::ok(o.status) || !o.result.pattern) return py::none();
+        return py::cast(std::const_pointer_cast<pcpg::Pattern>(o.result.pattern));
+      })
+      .def_property_readonly("rounds", [](const RslOutcome& o) { return o.result.rounds; })
+      .def_property_readonly("best_round", [](const RslOutcome& o) { return o.result.best_round; })
+      .def_property_readonly("simulated_time", [](const RslOutcome& o) { return o.result.simulated_time; })
+      .def_property_readonly("periodicity", [](const RslOutcome& o) { return o.result.periodicity; })
+      .def_property_readonly("estimate", [](const RslOutcome& o) { return o.result.estimate; });
 
   m.def("learn_rsl",
         [](const Eigen::Ref<const Eigen::VectorXd>& times, const Eigen::Ref<const RowMatrix>& values,
            const std::vector<std::string>& names, const pcpg::RslOptions& options,
            const std::function<bool(int, double, double, double)>& progress, const std::string& provenance) {
           pcpg::SignalView s = view(times, values);
-          auto result = std::make_shared<pcpg::RslResult>();
-          std::string message;
-          pcpg::Result r;
+          RslOutcome out;
           {
             py::gil_scoped_release release;
             pcpg::RslProgress callback;
@@ -309,12 +339,9 @@ PYBIND11_MODULE(_core, m) {
                 py::gil_scoped_acquire acquire;
                 return progress(round, done, total, overall);
               };
-            r = pcpg::learn_rsl(s, names, options, result.get(), callback, &message, provenance);
+            out.status = pcpg::learn_rsl(s, names, options, &out.result, callback, &out.message, provenance);
           }
-          py::object pattern = py::none();
-          if (pcpg::ok(r)) pattern = py::cast(std::const_pointer_cast<pcpg::Pattern>(result->pattern));
-          return py::make_tuple(r, message, pattern, result->rounds, result->best_round, result->simulated_time,
-                                result->periodicity);
+          return out;
         },
         "times"_a, "values"_a, "names"_a, "options"_a, "progress"_a = nullptr, "provenance"_a = "{}");
 

@@ -8,16 +8,12 @@ add_library(pcpg STATIC
   src/pattern_generator.cpp
   src/pattern_io.cpp
   src/rsl.cpp
+  src/rsl_stages.cpp
   src/tempo.cpp
   src/metrics.cpp
   src/afs.cpp
 )
 add_library(pcpg::pcpg ALIAS pcpg)
-# GCC 12 at -O3 spends more than ten minutes in value-range propagation on rsl.cpp's round loop
-# (against 9 s at -O2). That file orchestrates rounds; the hot steps are in learner.cpp and
-# batch.cpp, which keep -O3. tests/cpp applies the same to its guarded copy of the core.
-set(PCPG_RSL_COMPILE_OPTIONS "$<$<AND:$<CXX_COMPILER_ID:GNU>,$<CONFIG:Release>>:-O2>" CACHE INTERNAL "")
-set_source_files_properties(src/rsl.cpp PROPERTIES COMPILE_OPTIONS "${PCPG_RSL_COMPILE_OPTIONS}")
 target_include_directories(pcpg PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)

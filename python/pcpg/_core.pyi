@@ -9,7 +9,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['AdaptiveFourier', 'History', 'Integrator', 'Learner', 'LearningGains', 'PATTERN_FORMAT_VERSION', 'Pattern', 'PatternGenerator', 'PeriodEstimate', 'PeriodOptions', 'Result', 'RslOptions', 'RslRound', 'compute_normalization', 'estimate_period', 'learn_rsl', 'make_afs_pattern', 'make_pattern']
+__all__: list[str] = ['AdaptiveFourier', 'History', 'Integrator', 'Learner', 'LearningGains', 'PATTERN_FORMAT_VERSION', 'Pattern', 'PatternGenerator', 'PeriodEstimate', 'PeriodOptions', 'Result', 'RslOptions', 'RslOutcome', 'RslRound', 'StopReason', 'compute_normalization', 'estimate_period', 'learn_rsl', 'make_afs_pattern', 'make_pattern']
 class Result:
     """
     Members:
@@ -602,7 +602,67 @@ class RslRound:
     def tempo_deviation(self) -> float:
         ...
     @property
+    def stop(self) -> StopReason:
+        ...
+    @property
     def tempo_warped(self) -> bool:
+        ...
+class RslOutcome:
+    """What learn_rsl returns: the core's result code and message beside its result."""
+    @property
+    def best_round(self) -> int:
+        ...
+    @property
+    def estimate(self) -> PeriodEstimate:
+        ...
+    @property
+    def message(self) -> str:
+        ...
+    @property
+    def pattern(self) -> Pattern | None:
+        ...
+    @property
+    def periodicity(self) -> float:
+        ...
+    @property
+    def rounds(self) -> list[RslRound]:
+        ...
+    @property
+    def simulated_time(self) -> float:
+        ...
+    @property
+    def status(self) -> Result:
+        ...
+class StopReason:
+    """Why the rounds stopped (RslRound.stop of the last round; CONTINUE on the others)."""
+    CONTINUE: typing.ClassVar[StopReason]
+    CONVERGED: typing.ClassVar[StopReason]
+    FUNDAMENTAL_LOST: typing.ClassVar[StopReason]
+    NO_FUNDAMENTAL: typing.ClassVar[StopReason]
+    NO_IMPROVEMENT: typing.ClassVar[StopReason]
+    ROUND_BUDGET: typing.ClassVar[StopReason]
+    TOO_SHORT: typing.ClassVar[StopReason]
+    __members__: typing.ClassVar[dict[str, StopReason]]
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    @property
+    def key(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
         ...
 class PatternGenerator:
     def __init__(self, pattern: Pattern, dt: typing.SupportsFloat | typing.SupportsIndex = 0.001, gamma: typing.SupportsFloat | typing.SupportsIndex = 8.0, frequency_response: typing.SupportsFloat | typing.SupportsIndex = 4.0, amplitude_response: typing.SupportsFloat | typing.SupportsIndex = 5.0) -> None:
@@ -717,7 +777,7 @@ def compute_normalization(times: typing.Annotated[numpy.typing.NDArray[numpy.flo
     ...
 def estimate_period(times: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], values: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]", "flags.c_contiguous"], options: PeriodOptions = ...) -> PeriodEstimate:
     ...
-def learn_rsl(times: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], values: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]", "flags.c_contiguous"], names: collections.abc.Sequence[str], options: RslOptions, progress: collections.abc.Callable[[int, float, float, float], bool] = None, provenance: str = '{}') -> tuple[Result, str, typing.Any, list[RslRound], int, float, float]:
+def learn_rsl(times: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], values: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]", "flags.c_contiguous"], names: collections.abc.Sequence[str], options: RslOptions, progress: collections.abc.Callable[[int, float, float, float], bool] = None, provenance: str = '{}') -> RslOutcome:
     ...
 def make_afs_pattern(afs: AdaptiveFourier, names: collections.abc.Sequence[str], provenance: str = '{}', min_amplitude: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> Pattern:
     ...

@@ -433,36 +433,15 @@ def _learn_rsl(t, x, names, ref, options, progress, source):
             return True
 
     provenance = {"method": "rsl", "options": options, "source": dict(source or {}), "pcpg_version": _version()}
-    status, message, core_pattern, rounds, best, simulated, periodicity = _core.learn_rsl(
-        t, x, names, o, callback, json.dumps(provenance))
-    if status == _core.Result.NO_RHYTHM:
-        raise NoRhythmError(message)
-    if status != _core.Result.OK:
-        raise LearningError(message)
-    pattern = Pattern(core_pattern)
-    records = []
-    for r in rounds:
-        records.append({
-            "round": r.index,
-            "oscillators": [len(f) for f in r.start_frequencies],
-            "start_frequencies": [list(f) for f in r.start_frequencies],
-            "frequencies": [list(f) for f in r.frequencies],
-            "amplitudes": [list(a) for a in r.amplitudes],
-            "harmonics": [list(k) for k in r.harmonics],
-            "fundamental": r.fundamental,
-            "error": r.error,
-            "channel_error": list(r.channel_error),
-            "loop_error": r.loop_error,
-            "simulated_time": r.duration,
-            "loop": (r.loop_start, r.loop_length),
-            "epsilon": r.epsilon,
-            "integrator": "rk4" if r.integrator == _core.Integrator.RK4 else "euler",
-            "reference_channel": names[r.reference_channel],
-            "tempo_deviation": r.tempo_deviation,
-            "tempo_warped": r.tempo_warped,
-            "decision": r.decision,
-            "best": r.index == best,
-        })
+    out = _core.learn_rsl(t, x, names, o, callback, json.dumps(provenance))
+    if out.status == _core.Result.NO_RHYTHM:
+        raise NoRhythmError(out.message)
+    if out.status != _core.Result.OK:
+        raise LearningError(out.message)
+    pattern = Pattern(out.pattern)
+    # The one round log: written by the core into the pattern's provenance (docs/methods.md).
+    records = [dict(r) for r in pattern.provenance["rounds"]]
+    rounds = out.rounds
     return pattern, _stitch_history(rounds, x.shape[1]), records
 
 

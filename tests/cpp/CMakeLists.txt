@@ -9,8 +9,11 @@ add_executable(pcpg_tests
   test_pattern.cpp
   test_pattern_io.cpp
   test_generator.cpp
-  test_metrics.cpp)
+  test_metrics.cpp
+  test_rsl_stages.cpp)
 target_link_libraries(pcpg_tests PRIVATE pcpg::pcpg pcpg_options nlohmann_json::nlohmann_json GTest::gtest_main)
+# test_rsl_stages.cpp tests the stages of repeated suggestion learning, internal to the core.
+target_include_directories(pcpg_tests PRIVATE "${PROJECT_SOURCE_DIR}/cpp/src")
 gtest_discover_tests(pcpg_tests DISCOVERY_MODE PRE_TEST)
 
 # The real-time proof (test_realtime.cpp) with operator new and malloc counted, against the
@@ -39,7 +42,6 @@ foreach(_source IN LISTS _pcpg_sources)
   endif()
 endforeach()
 add_library(pcpg_eigen_guarded STATIC EXCLUDE_FROM_ALL ${_pcpg_guarded_sources})
-set_source_files_properties("${_pcpg_source_dir}/src/rsl.cpp" PROPERTIES COMPILE_OPTIONS "${PCPG_RSL_COMPILE_OPTIONS}")
 target_include_directories(pcpg_eigen_guarded PUBLIC "${_pcpg_source_dir}/include")
 target_compile_definitions(pcpg_eigen_guarded PUBLIC EIGEN_RUNTIME_NO_MALLOC)
 target_compile_options(pcpg_eigen_guarded PUBLIC -include "${CMAKE_CURRENT_SOURCE_DIR}/eigen_guard.hpp")

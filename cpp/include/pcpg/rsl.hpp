@@ -35,6 +35,106 @@
 
 namespace pcpg {
 
+/// The thresholds inside the rounds of repeated suggestion learning, named and documented in one
+/// place (docs/methods.md lists them). The defaults are the values every benchmark was measured
+/// with; they are not meant to be tuned per recording.
+struct RslTuning {
+  // ---- Round 0 --------------------------------------------------------------------------
+  /// Round 0 may start oscillators at the estimate over 2 .. this (its half, its third) where
+  /// the recording repeats better at that multiple of the estimated period.
+  int first_round_subharmonics = 3;
+  /// Round 0 takes no fundamental slower than this fraction of its slowest suggestion.
+  double first_round_floor = 0.75;
+  // ---- Sampling a round -----------------------------------------------------------------
+  /// The short tail (each oscillator's local frequency and phase): this many periods, at least
+  /// short_tail_min s, at most short_tail_share of the round.
+  double short_tail_periods = 3.0;
+  double short_tail_min = 1.0;
+  double short_tail_share = 0.25;
+  /// The read-out covers at most this share of a round.
+  double read_share = 0.5;
+  /// Samples of the tail: at least this many per period and per short tail ...
+  double samples_per_period = 16.0;
+  double samples_per_short_tail = 32.0;
+  /// ... and between these counts.
+  int min_samples = 32;
+  int max_samples = 16384;
+  /// Each round records its learner state at least this many times (the round log's history).
+  double records_per_round = 100.0;
+  // ---- Assessing a round ----------------------------------------------------------------
+  /// An oscillator's phase speed over the short tail is trusted when within this (relative) of
+  /// its state frequency.
+  double speed_agreement = 0.2;
+  /// A stretch of samples covers the loop when it is at least this share of it.
+  double loop_coverage = 0.9;
+  /// A fundamental must repeat at least this many times in the recording.
+  double min_periods = 2.0;
+  /// Components up to harmonic_margin times the harmonic ceiling enter the pattern.
+  double harmonic_margin = 1.05;
+  // ---- The fundamental (find_fundamental) -------------------------------------------------
+  /// Candidates: every kept frequency over 1 .. this ...
+  int fundamental_fractions = 16;
+  /// ... and every difference of two over 1 .. this.
+  int difference_fractions = 4;
+  /// Candidates closer than this (relative) are one.
+  double candidate_resolution = 1e-3;
+  /// A frequency is a multiple k of the fundamental within min(integer_tolerance k, this).
+  double max_integer_deviation = 0.25;
+  /// Shares of the (weighted) energy the fundamental must explain, tried in turn.
+  std::vector<double> explained_shares{0.95, 0.80, 0.50};
+  /// A component counts for the lowest explained harmonic from this share of the largest one ...
+  double significant_energy = 0.05;
+  /// ... and a fundamental whose lowest explained harmonic is above this is not taken.
+  int highest_lowest_harmonic = 4;
+  // ---- Error of a round -----------------------------------------------------------------
+  /// The error window: at least this many periods, at least error_window_share of the loop.
+  double error_window_periods = 3.0;
+  double error_window_share = 0.25;
+  /// Its grid: points per period of the highest harmonic, and at least this rate (Hz).
+  double grid_points_per_harmonic = 4.0;
+  double min_grid_rate = 20.0;
+  /// The round's error is against the mean of the last this many periods.
+  int error_cycles = 5;
+  /// Phase bins of one cycle in the waveform error.
+  int error_bins = 128;
+  // ---- Re-suggestion --------------------------------------------------------------------
+  /// The fundamental is stable when within this (relative) of the previous round's ...
+  double stable_fundamental = 0.005;
+  /// ... and a survivor further than this from its k w_f restarts there.
+  double retune = 0.005;
+  /// Residual energy away from the harmonics needs this many times residual_threshold.
+  double off_harmonic_factor = 2.0;
+  // ---- The decision ---------------------------------------------------------------------
+  /// A round improves on the previous one when its error is below this fraction of it.
+  double improvement = 0.95;
+  // ---- The kept round -------------------------------------------------------------------
+  /// An earlier round is kept only when the next one confirmed its fundamental within this ...
+  double confirm_fundamental = 0.005;
+  /// ... and its error is lower by this factor (a tie goes to the later round).
+  double kept_round_margin = 1.02;
+  // ---- Splicing the loop ----------------------------------------------------------------
+  /// Loop lengths within this (relative) of n periods are tried ...
+  double splice_range = 0.03;
+  /// ... each penalised by 1 + (deviation / splice_prior_scale)^2.
+  double splice_prior_scale = 0.01;
+  /// The seam is judged over this many periods after both ends.
+  double splice_seam_periods = 0.25;
+};
+
+/// Why the rounds stopped (RslRound::stop of the last round; Continue on the others).
+enum class StopReason {
+  Continue,          ///< another round followed
+  Converged,         ///< error under tolerance with a stable fundamental, nothing to merge
+  NoImprovement,     ///< stable fundamental, nothing to add or retune, error not improving
+  RoundBudget,       ///< max_rounds spent
+  FundamentalLost,   ///< a later round found no fundamental (the best earlier round is kept)
+  NoFundamental,     ///< the first round found no fundamental: no rhythm
+  TooShort,          ///< the fundamental found repeats fewer than twice in the recording
+};
+
+/// "converged", "no further improvement", ...: the stable key of the round log.
+const char* to_string(StopReason reason) noexcept;
+
 struct RslOptions {
   double band_low = 2.0 * 3.14159265358979323846 * 0.2;   ///< lowest fundamental (rad/s)
   double band_high = 2.0 * 3.14159265358979323846 * 5.0;  ///< highest fundamental (rad/s)
@@ -83,6 +183,7 @@ struct RslOptions {
   int reference_channel = -1;        ///< -1: chosen from the data
   unsigned seed = 0;                 ///< start phases of the round-0 oscillators
   double record_interval = 0.1;      ///< history record interval (s); <= 0 none
+  RslTuning tuning{};                ///< the thresholds inside the rounds
 };
 
 /// What one round did.
@@ -106,7 +207,8 @@ struct RslRound {
   std::vector<double> channel_error;
   double tempo_deviation = 0.0;  ///< largest phase (rad) of the tracked beat off a steady one
   bool tempo_warped = false;     ///< learned a copy of the demonstration at its mean tempo
-  std::string decision;      ///< why another round followed, or why the loop stopped
+  StopReason stop = StopReason::Continue;  ///< why the loop stopped after this round, if it did
+  std::string decision;      ///< in words: why another round followed, or why the loop stopped
   History history;           ///< decimated learner state of the round
   std::vector<int> history_channel;  ///< channel of each history column
 };
