@@ -60,3 +60,25 @@ def test_refusals_name_the_rhythm_they_found(evaluation):
             assert "periods of its strongest repetition (period" in e["reason"], e["reason"]
             held = float(e["reason"].split("holds only ")[1].split(" periods")[0])
             assert held < 2.0, e["reason"]
+
+
+def test_the_loop_of_a_short_recording_stays_at_the_recordings_period():
+    """On two periods of a 15 fps wave (the first 75 % of a16_s08_e02) the loop used to shrink
+    by 0.5 % a round: each round spliced it at the period the last splice gave, and the seam's
+    preference for a shorter loop compounded (0.613 s -> 0.597 s over six rounds, against a
+    reference of 0.631 s). The loop is spliced at the recording's own period now."""
+    import numpy as np
+
+    import pcpg
+
+    demo = pcpg.load_demonstration(SHARED / "demos" / "msr_action3d_kinect" / "a16_s08_e02_skeleton3D.txt")
+    t, a = np.asarray(demo.time), np.asarray(demo.angles)
+    keep = t <= t[0] + 0.75 * (t[-1] - t[0])
+    result = pcpg.learn(t[keep] - t[0], a[keep], demo.joint_names)
+    rounds = result.pattern.provenance["rounds"]
+    estimate = result.pattern.provenance["estimate"]["period"]
+    lengths = [r["loop"][1] for r in rounds]
+    assert len(rounds) >= 2
+    assert max(lengths[1:]) / min(lengths[1:]) - 1 < 0.002, lengths
+    assert abs(result.pattern.period / estimate - 1) < 0.01, (result.pattern.period, estimate)
+    assert abs(result.pattern.period / 0.631 - 1) <= 0.05

@@ -360,7 +360,8 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
       warped = true;
     }
     const double ended_at = std::fmod(round_time, loop_length) + loop_start;  // loop time at the end of the round
-    rsl::splice_loop(*cur, norm, period, fs, tune, &loop_start, &loop_length);
+    rsl::splice_loop(*cur, norm, rsl::splice_period(period, estimate.period, tune.estimate_anchor), fs, tune, &loop_start,
+                     &loop_length);
     // Phases of the suggestions refer to the end of this round; the next round replays the loop
     // from its start, so advance them to the phase the signal has there. On a new signal (a
     // tempo-corrected copy), the cycle's phase at the new loop start is the tracked one (the

@@ -298,6 +298,14 @@ std::vector<Peak> merge_and_prune(std::vector<Peak> peaks, double tolerance, dou
   return out;
 }
 
+double splice_period(double round_period, double estimate_period, double anchor) {
+  if (!(estimate_period > 0.0) || !(round_period > 0.0)) return round_period;
+  for (int k = 1; k <= 4; ++k)
+    for (const double candidate : {k * estimate_period, estimate_period / k})
+      if (std::abs(round_period / candidate - 1.0) <= anchor) return candidate;
+  return round_period;
+}
+
 FirstRound plan_first_round(const PeriodEstimate& estimate, const std::vector<int>& active, int channels,
                             double duration, double ceiling, const RslOptions& o, std::mt19937& rng) {
   std::uniform_real_distribution<double> jitter(-kPi, kPi);

@@ -63,6 +63,15 @@ Complex projection(const Eigen::Ref<const Eigen::VectorXd>& r, double w, double 
 void splice_loop(const SignalView& s, const Normalization& norm, double period, double fs, const RslTuning& t,
                  double* loop_start, double* loop_length);
 
+/// The period to splice the next loop at. The oscillators on a loop of length L can only lock to
+/// multiples of 2 pi / L, and the fundamental is snapped to n of them: splicing at the round's own
+/// period would let the loop set the period it is spliced at, and a seam that prefers a slightly
+/// shorter (or longer) loop ratchets it round after round (0.5 % a round on a two-period loop).
+/// The recording's own estimate does not see the loop: when the round's period is within
+/// `anchor` of k times the estimate or of the estimate over k (k = 1 .. 4), that is the period;
+/// otherwise the round's (the estimate was not the rhythm the rounds found).
+double splice_period(double round_period, double estimate_period, double anchor);
+
 // ---- Round 0 -----------------------------------------------------------------------------
 struct FirstRound {
   Suggestions suggest;   ///< per channel: harmonics of the estimate (and its half or third)

@@ -125,6 +125,16 @@ TEST(SpliceLoop, LoopsAWholeNumberOfPeriods) {
   EXPECT_LE(start + length, s.view().duration() + 1e-9);
 }
 
+TEST(SplicePeriod, TheRecordingsOwnPeriodAnchorsTheLoop) {
+  // Within 3 % of the estimate, of its multiple or of its fraction: that, not the round's.
+  EXPECT_DOUBLE_EQ(rsl::splice_period(0.597, 0.613, 0.03), 0.613);
+  EXPECT_DOUBLE_EQ(rsl::splice_period(1.21, 0.613, 0.03), 2 * 0.613);
+  EXPECT_DOUBLE_EQ(rsl::splice_period(0.31, 0.613, 0.03), 0.613 / 2);
+  // The rounds found another rhythm: theirs.
+  EXPECT_DOUBLE_EQ(rsl::splice_period(0.8, 0.613, 0.03), 0.8);
+  EXPECT_DOUBLE_EQ(rsl::splice_period(0.8, 0.0, 0.03), 0.8);
+}
+
 // ---- plan_first_round, schedule_round -----------------------------------------------------
 
 pcpg::PeriodEstimate estimate_with_acf(double period, double at_period, double at_double) {

@@ -119,6 +119,10 @@ struct RslTuning {
   double splice_prior_scale = 0.01;
   /// The seam is judged over this many periods after both ends.
   double splice_seam_periods = 0.25;
+  /// The loop of the next round is spliced at the recording's own period (the estimate, or its
+  /// multiple or fraction) when the round's period is within this (relative) of it; see
+  /// rsl::splice_period.
+  double estimate_anchor = 0.03;
 };
 
 /// Why the rounds stopped (RslRound::stop of the last round; Continue on the others).
