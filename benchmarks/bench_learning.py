@@ -24,18 +24,17 @@ from __future__ import annotations
 import argparse
 import json
 import platform
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
+import pcpg
+from pcpg.metrics import waveform_error as recording_error
+from pcpg.testing import harmonic_signal
+from pcpg.testing import signal_error as waveform_error
+
 HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE.parent / "tests"))
-
-from signals import best_shift_rms, harmonic_signal, waveform_error  # noqa: E402
-
-import pcpg  # noqa: E402
 
 DEMOS = HERE.parents[1] / "shared" / "demos"
 
@@ -71,20 +70,6 @@ def suite(rng, per_class):
 def fourier_fit(t, x, w, harmonics):
     """The project's least-squares Fourier fit (method "fourier"), given the true period."""
     return pcpg.learn(t, x, method="fourier", period=2 * np.pi / w, harmonics=harmonics).pattern
-
-
-def recording_error(pattern, t, x):
-    """Waveform error of a one-channel pattern against the last three periods of a recording."""
-    T = pattern.period
-    n = 256
-    phase = np.linspace(0, 2 * np.pi, n, endpoint=False)
-    errs = []
-    for m in range(1, 4):
-        if t[-1] - m * T < t[0]:
-            break
-        ref = np.interp(t[-1] - m * T + phase / (2 * np.pi) * T, t, x)
-        errs.append(best_shift_rms(lambda ph: pattern.evaluate(ph)[:, 0], ref) / max(np.std(ref), 1e-12))
-    return float(np.mean(errs)) if errs else float("nan")
 
 
 def count_oscillators(result):
@@ -145,11 +130,7 @@ def run_recordings(quick):
             row.update(status="ok", wall_time=time.perf_counter() - start, channels=len(names),
                        fundamental_hz=result.pattern.frequency_hz, rounds=len(result.rounds),
                        oscillators=count_oscillators(result),
-                       playback_error=float(np.mean([recording_error(
-                           pcpg.Pattern.from_components(result.pattern.fundamental, {
-                               "signal": (float(result.pattern.offsets[c]),
-                                          [tuple(r) for r in result.pattern.components(c)])}),
-                           demo.time, angles[:, c]) for c in range(len(names))])))
+                       playback_error=float(recording_error(result.pattern, demo.time, angles)))
         except pcpg.PcpgError as exc:
             row.update(status="error", reason=str(exc))
         rows.append(row)

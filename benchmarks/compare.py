@@ -16,8 +16,9 @@ Recordings: every file in ../shared/demos that pcpg.load_demonstration reads (sk
 Measures per method and signal (DESIGN.md, "Measuring how well a pattern was learned"):
   fundamental error  |w / w_true - 1| (drift: w_true is the mean frequency)
   waveform error     one cycle of the pattern against one period of the clean reference, best
-                     circular shift, RMS / std (tests/signals.py); for recordings the pattern is
-                     played against the recording's last periods (best phase), RMS / std
+                     circular shift, RMS / std (pcpg.testing.signal_error); for recordings
+                     pcpg.metrics.waveform_error (one cycle against the recording folded at the
+                     pattern's period)
   convergence        simulated seconds (and periods) until the learned frequency stays within 1 %
                      (of the truth; of the final value for recordings). Oscillator methods only:
                      from the history for pool and afs; rsl at round granularity (the end of the
@@ -36,7 +37,6 @@ import argparse
 import json
 import os
 import platform
-import sys
 import time
 from pathlib import Path
 
@@ -44,10 +44,10 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
-sys.path.insert(0, str(ROOT / "tests"))
-from signals import harmonic_signal, waveform_error  # noqa: E402
-
 import pcpg  # noqa: E402
+from pcpg.metrics import waveform_error as waveform_error_recording  # noqa: E402
+from pcpg.testing import harmonic_signal  # noqa: E402
+from pcpg.testing import signal_error as waveform_error  # noqa: E402
 
 #: label -> (method, options). "afs K=20" shows the AFS's sensitivity to its coupling gain.
 VARIANTS = {"rsl": ("rsl", {}), "pool": ("pool", {"oscillators": 6, "learn_time": 200.0}), "afs": ("afs", {}),
@@ -167,29 +167,13 @@ def _convergence(result, w_target):
     return float(h.time[bad[-1] + 1])
 
 
-def _playback_error(pattern, t, x, periods=3):
-    """The pattern against the recording's last `periods` periods, best phase; RMS / std over all
-    channels (variance weighted)."""
-    T = pattern.period
-    sel = t >= t[-1] - periods * T
-    if sel.sum() < 8:
-        sel = slice(None)
-    tt, xx = t[sel] - t[sel][0], x[sel]
-    var = np.sum(np.var(xx, axis=0))
-    if var <= 0:
+def _playback_error(pattern, t, x):
+    """The project's waveform error of the pattern against the recording (pcpg.metrics); None
+    when the pattern's period is longer than the recording."""
+    try:
+        return waveform_error_recording(pattern, t, x)
+    except pcpg.PcpgError:
         return None
-    from scipy.optimize import minimize_scalar
-
-    def cost(phi0):
-        res = pattern.sample(tt, phi0) - xx
-        return float(np.sum(np.mean(res ** 2, axis=0)))
-
-    grid = np.linspace(0, 2 * np.pi, 128, endpoint=False)
-    costs = [cost(p) for p in grid]
-    i = int(np.argmin(costs))
-    step = grid[1] - grid[0]
-    res = minimize_scalar(cost, bounds=(grid[i] - step, grid[i] + step), method="bounded")
-    return float(np.sqrt(min(costs[i], res.fun) / var))
 
 
 def _run(label, t, x, names=None):

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from signals import harmonic_signal, waveform_error
 
 import pcpg
 from pcpg import _core
 from pcpg.baselines import estimate_period
+from pcpg.testing import harmonic_signal, signal_error
 
 W = 2 * np.pi * 1.3
 THREE = harmonic_signal(W, (1, 2, 3), (0.8, 0.5, 0.3), (0.0, 1.0, 0.3), 0.2)
@@ -30,7 +30,7 @@ def test_each_method_recovers_three_harmonics(learned, method):
     p = learned[method].pattern
     assert isinstance(p, pcpg.Pattern)
     assert abs(p.fundamental / W - 1) < 0.002
-    assert waveform_error(p, 0, THREE, W) < 0.02
+    assert signal_error(p, 0, THREE, W) < 0.02
     assert p.provenance["method"] == method
 
 
@@ -41,7 +41,7 @@ def test_fixed_pool_recovers_three_harmonics_when_started_near_them():
     r = pcpg.learn(t, x, method="pool", oscillators=3, initial_frequencies=W * np.array([0.9, 2.1, 2.9]),
                    learn_time=300.0)
     assert abs(r.pattern.fundamental / W - 1) < 0.005
-    assert waveform_error(r.pattern, 0, THREE, W) < 0.1
+    assert signal_error(r.pattern, 0, THREE, W) < 0.1
 
 
 def test_afs_and_rsl_agree_on_the_fundamental(learned):
@@ -64,7 +64,7 @@ def test_missing_fundamental_fourier_finds_it_afs_does_not():
     t = np.arange(0.0, 20.0, 1 / 50)
     fourier = pcpg.learn(t, sig(t), method="fourier")
     assert abs(fourier.pattern.fundamental / w - 1) < 1e-4
-    assert waveform_error(fourier.pattern, 0, sig, w) < 0.01
+    assert signal_error(fourier.pattern, 0, sig, w) < 0.01
     afs = pcpg.learn(t, sig(t), method="afs")
     assert abs(afs.pattern.fundamental / w - 1) > 0.02
 

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from signals import harmonic_signal, phase_of_fundamental, waveform_error
 
 import pcpg
+from pcpg.testing import harmonic_signal, phase_of_fundamental, signal_error
 
 RNG_SEEDS = range(6)
 
@@ -26,7 +26,7 @@ def test_missing_fundamental_is_found(harmonics, f_hz):
     t, x = _sampled(sig, max(20.0, 12 / f_hz), rate)
     result = pcpg.learn(t, x)
     assert abs(result.pattern.fundamental / w - 1) < 0.005, result.rounds
-    assert waveform_error(result.pattern, 0, sig, w) < 0.02
+    assert signal_error(result.pattern, 0, sig, w) < 0.02
     # a steady beat is learned as recorded, never resampled to a "constant tempo"
     assert not any(r["tempo_warped"] for r in result.rounds)
 
@@ -54,7 +54,7 @@ def test_many_harmonics_with_noise(seed):
     noisy = clean + 0.05 * np.std(clean) * rng.normal(size=t.size)
     result = pcpg.learn(t, noisy, seed=seed)
     assert abs(result.pattern.fundamental / w - 1) < 0.005
-    assert waveform_error(result.pattern, 0, sig, w) <= 0.05
+    assert signal_error(result.pattern, 0, sig, w) <= 0.05
 
 
 def test_noisy_signals_are_learned_about_as_well_as_a_fit_given_the_true_period():
@@ -72,7 +72,7 @@ def test_noisy_signals_are_learned_about_as_well_as_a_fit_given_the_true_period(
         noisy = clean + 0.05 * np.std(clean) * rng.normal(size=t.size)
         rsl = pcpg.learn(t, noisy)
         fit = pcpg.learn(t, noisy, method="fourier", period=2 * np.pi / w, harmonics=rsl.pattern.max_harmonic)
-        ratios.append(waveform_error(rsl.pattern, 0, sig, w) / waveform_error(fit.pattern, 0, sig, w))
+        ratios.append(signal_error(rsl.pattern, 0, sig, w) / signal_error(fit.pattern, 0, sig, w))
     assert np.median(ratios) <= 1.5 and max(ratios) <= 2.5, np.round(ratios, 2)
 
 
@@ -152,7 +152,7 @@ def test_a_drifting_tempo_is_learned_at_its_mean_with_the_shape_of_one_cycle():
             result = pcpg.learn(t, x)
         except pcpg.PcpgError:
             continue
-        if abs(result.pattern.fundamental / mean_w - 1) < 0.005 and waveform_error(result.pattern, 0, shape,
+        if abs(result.pattern.fundamental / mean_w - 1) < 0.005 and signal_error(result.pattern, 0, shape,
                                                                                     mean_w) < 0.15:
             learned.append(seed)
             warped = [r for r in result.rounds if r["tempo_warped"]]
@@ -202,7 +202,7 @@ def test_the_logged_round_error_is_the_waveform_error():
     t, x = _sampled(sig, 20.0, 140.0)
     result = pcpg.learn(t, x)
     kept = next(r for r in result.rounds if r["best"])
-    true_error = waveform_error(result.pattern, 0, sig, w)
+    true_error = signal_error(result.pattern, 0, sig, w)
     assert true_error < 0.02
     assert kept["error"] == pytest.approx(true_error, abs=0.003)
 

@@ -8,7 +8,9 @@ loaded, and seeds the Fourier baseline.
 
 :func:`waveform_error` is how well a learned Pattern reproduces one cycle of a recording
 (DESIGN.md, "Measuring how well a pattern was learned"); the real-recording benchmark judges
-every method by it.
+every method by it. :func:`cycle_error` is its core, one cycle of a pattern against a reference
+cycle given on a phase grid: the tests and the benchmarks on generated signals use it with the
+clean signal as the reference.
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ import numpy as np
 from . import _core
 from .errors import LearningError
 
-__all__ = ["PeriodEstimate", "estimate_period", "waveform_error"]
+__all__ = ["PeriodEstimate", "cycle_error", "estimate_period", "waveform_error"]
 
 
 @dataclass(frozen=True)
@@ -177,24 +179,51 @@ def waveform_error(pattern, time, signals, *, bins: int = 128) -> float:
     start = t[-1] - cycles * T
     when = start + (np.arange(cycles)[:, None] + u[None, :]) * T  # (cycles, bins)
     ref = np.stack([np.interp(when, t, x[:, c]).mean(axis=0) for c in range(x.shape[1])], axis=1)  # (bins, C)
+    return cycle_error(pattern, ref)
+
+
+def cycle_error(pattern, reference, channels=None) -> float:
+    """One cycle of a Pattern against a reference cycle, at the best circular shift.
+
+    ``reference`` holds the reference at the phases ``2 pi (i + 0.5) / bins``, i = 0 .. bins - 1
+    of one period (shape (bins,) or (bins, C)), for the pattern's channels ``channels`` (default:
+    all, in order). The pattern's cycle is compared with it at the best circular shift (one
+    shift for all channels, found on a grid of 4 bins shifts and refined between the neighbours
+    of the best), and the result is the RMS difference over the RMS deviation of the reference,
+    summed over channels; constant reference channels are left out. For one channel this is
+    RMS(pattern - reference) / std(reference).
+    """
+    ref = np.asarray(reference, dtype=float)
+    if ref.ndim == 1:
+        ref = ref[:, None]
+    cols = list(range(len(pattern.channel_names))) if channels is None else [int(c) for c in channels]
+    if ref.ndim != 2 or ref.shape[1] != len(cols) or ref.shape[0] < 4:
+        raise LearningError(f"the reference cycle must have shape (bins >= 4, {len(cols)}), got {ref.shape}")
+    bins = ref.shape[0]
+    u = (np.arange(bins) + 0.5) / bins
     dev = ref - ref.mean(axis=0)
     var = np.mean(dev**2, axis=0)
     moving = var > 1e-12 * max(1.0, float(np.max(np.abs(ref))) ** 2)
     if not moving.any():
         return 0.0
     ref, var = ref[:, moving], var[moving]
+    picked = np.asarray(cols)[moving]
 
     def cost(shift):
-        cyc = pattern.evaluate(2 * np.pi * u + shift)[:, moving]
+        cyc = pattern.evaluate(2 * np.pi * u + shift)[:, picked]
         return float(np.sum(np.mean((cyc - ref) ** 2, axis=0)))
 
     from scipy.optimize import minimize_scalar
 
-    grid = 2 * np.pi * np.arange(4 * bins) / (4 * bins)
-    costs = np.array([cost(s) for s in grid])
+    # The grid of shifts from one evaluation of the cycle at 4 bins phases: the phase of bin i
+    # shifted by m / (4 bins) of a period is point 4 i + 2 + m of that fine cycle.
+    n = 4 * bins
+    fine_cycle = pattern.evaluate(2 * np.pi * np.arange(n) / n)[:, picked]
+    index = (4 * np.arange(bins)[None, :] + 2 + np.arange(n)[:, None]) % n  # (shift, bin)
+    costs = np.sum(np.mean((fine_cycle[index] - ref[None, :, :]) ** 2, axis=1), axis=1)
     i = int(np.argmin(costs))
-    step = grid[1] - grid[0]  # refined between the neighbours of the best grid shift
-    fine = minimize_scalar(cost, bounds=(grid[i] - step, grid[i] + step), method="bounded",
+    step = 2 * np.pi / n  # refined between the neighbours of the best grid shift
+    fine = minimize_scalar(cost, bounds=(i * step - step, i * step + step), method="bounded",
                            options={"xatol": 1e-9})
     best = min(float(costs[i]), float(fine.fun))
     return float(np.sqrt(best / np.sum(var)))
