@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <complex>
+#include <map>
 #include <stdexcept>
 #include <string>
 
@@ -249,6 +251,51 @@ Result Learner::step(const double* tb, const double* tm, const double* te, doubl
   output_stale_ = true;
   time_ += dt;
   return Result::Ok;
+}
+
+Pattern make_pattern(const Learner& learner, const std::vector<std::string>& names,
+                     const std::string& provenance, double min_amplitude) {
+  const int channels = learner.channels();
+  if (static_cast<int>(names.size()) != channels)
+    throw std::invalid_argument("expected " + std::to_string(channels) + " channel names, got " +
+                                std::to_string(names.size()));
+  // An oscillator turning backwards (w < 0, which nothing in the dynamics forbids) outputs
+  // sin(theta) with theta falling at |w|: the component sin(|w| t + pi - theta).
+  auto speed = [&](int i) { return std::abs(learner.frequency()[i]); };
+  auto forward_phase = [&](int i) {
+    const double th = learner.oscillator_phase(i);
+    return learner.frequency()[i] < 0.0 ? kPi - th : th;
+  };
+  const int ref = learner.reference_index();
+  const double w0 = speed(ref);
+  if (!(w0 > 0.0) || !std::isfinite(w0))
+    throw std::invalid_argument("the reference oscillator has no frequency (" +
+                                std::to_string(learner.frequency()[ref]) + " rad/s)");
+  const double th0 = forward_phase(ref);
+  std::vector<Channel> out(static_cast<size_t>(channels));
+  for (int c = 0; c < channels; ++c) {
+    const double scale = learner.normalization_scale()[c];
+    Channel& ch = out[static_cast<size_t>(c)];
+    ch.name = names[static_cast<size_t>(c)];
+    ch.offset = learner.normalization_mean()[c] + scale * learner.offset()[c];
+    std::map<int, std::complex<double>> phasors;  // harmonic -> amplitude * exp(i phase)
+    for (int i = learner.channel_begin(c); i < learner.channel_begin(c) + learner.channel_size(c); ++i) {
+      const double ratio = speed(i) / w0;
+      const long k = std::lround(ratio);
+      if (ratio < 0.5 || k < 1) continue;
+      const double x = learner.x()[i], y = learner.y()[i];
+      const double r = std::sqrt(x * x + y * y);
+      const double amplitude = learner.amplitude()[i] * r * scale;
+      const double phase = forward_phase(i) - static_cast<double>(k) * th0;
+      phasors[static_cast<int>(k)] += amplitude * std::complex<double>(std::cos(phase), std::sin(phase));
+    }
+    for (const auto& [k, z] : phasors) {
+      const double amplitude = std::abs(z);
+      if (!(amplitude > min_amplitude)) continue;
+      ch.components.push_back({k, amplitude, wrap_pi(std::arg(z))});
+    }
+  }
+  return Pattern(w0, std::move(out), provenance);
 }
 
 }  // namespace pcpg

@@ -22,6 +22,8 @@
 #include <cstdint>
 #include <vector>
 
+#include "pcpg/integrator.hpp"
+#include "pcpg/pattern.hpp"
 #include "pcpg/result.hpp"
 
 namespace pcpg {
@@ -34,8 +36,6 @@ struct LearningGains {
   double eta = 0.5;      ///< learning rate of amplitudes and offset (1/s)
   double tau = 2.0;      ///< phase coupling to the reference oscillator (1/s)
 };
-
-enum class Integrator : std::uint8_t { Euler, RK4 };
 
 struct LearnerOptions {
   LearningGains gains{};
@@ -127,5 +127,15 @@ class Learner {
   Stage stage_, k1_, k2_, k3_, k4_, next_;  // RK4 workspace and the state being built
   double time_ = 0.0;
 };
+
+/// Builds the Pattern of a learner's current state. The fundamental is the reference
+/// oscillator's frequency; oscillator i becomes harmonic k_i = round(w_i / w_0) with amplitude
+/// |a_i| r_i (times the channel scale) and phase th_i - k_i th_0, so that at this instant the
+/// pattern equals the learner's output. Components of one harmonic are summed as phasors;
+/// oscillators below half the fundamental, and components with amplitude <= min_amplitude
+/// (raw units), are left out.
+/// @throws std::invalid_argument when names do not match the channels.
+Pattern make_pattern(const Learner& learner, const std::vector<std::string>& names,
+                     const std::string& provenance = "{}", double min_amplitude = 0.0);
 
 }  // namespace pcpg

@@ -13,7 +13,6 @@
 
 namespace pcpg {
 
-class Learner;
 
 struct Component {
   int harmonic = 1;        ///< integer ratio k to the fundamental (1 .. Pattern::kMaxHarmonic)
@@ -60,15 +59,5 @@ class Pattern {
   std::vector<Channel> channels_;
   std::string provenance_;
 };
-
-/// Builds the Pattern of a learner's current state. The fundamental is the reference
-/// oscillator's frequency; oscillator i becomes harmonic k_i = round(w_i / w_0) with amplitude
-/// |a_i| r_i (times the channel scale) and phase th_i - k_i th_0, so that at this instant the
-/// pattern equals the learner's output. Components of one harmonic are summed as phasors;
-/// oscillators below half the fundamental, and components with amplitude <= min_amplitude
-/// (raw units), are left out.
-/// @throws std::invalid_argument when names do not match the channels.
-Pattern make_pattern(const Learner& learner, const std::vector<std::string>& names,
-                     const std::string& provenance = "{}", double min_amplitude = 0.0);
 
 }  // namespace pcpg

@@ -2,6 +2,7 @@
 #pragma once
 
 #include "pcpg/batch.hpp"
+#include "pcpg/integrator.hpp"
 #include "pcpg/learner.hpp"
 #include "pcpg/math.hpp"
 #include "pcpg/metrics.hpp"
