@@ -930,6 +930,31 @@ def _atomic_write(path: Path, text: str) -> None:
     write_text(path, text)
 
 
+def robot3d_section(directory, simulation, name: str = "robot3d.html") -> str:
+    """Write the 3D view of ``simulation`` (:func:`pcpg.sim.view3d.write_view`) as ``name`` into
+    ``directory`` and return the report's section that embeds it; without meshcat's viewer, the
+    section says how to install it."""
+    from .errors import SimulationError
+    from .sim import view3d
+
+    head = "<h2>The simulated robot in 3D</h2>"
+    if not view3d.view_available():
+        return (head + "<p>The 3D view needs meshcat's three.js viewer: <code>pip install \"pcpg[view]\"</code> "
+                "(then run again).</p>")
+    try:
+        view3d.write_view(simulation, Path(directory) / name)
+    except SimulationError as exc:
+        return head + f"<p>The 3D view could not be written: {html.escape(str(exc))}</p>"
+    src = html.escape(name)
+    return (head + f"<figure><iframe src='{src}' title='3D view of the simulated NAO' loading='lazy' "
+            "style='width: 100%; height: 520px; border: 1px solid #eee'></iframe>"
+            f"<figcaption>The simulation's own shapes (the boxes, cylinders and spheres of the DART model"
+            + (", the drumsticks and the pad" if simulation.pad is not None else "")
+            + f") posed by its simulated joint angles at {view3d.VIEW_FPS:g} frames/s: drag to turn, scroll "
+            f"to zoom, play, pause or scrub the time in the bar below it. No network is needed; the view is "
+            f"<a href='{src}'>{src}</a> beside this page (open it on its own for a full window).</figcaption></figure>")
+
+
 def write_report(directory, *, demonstration=None, learn_result=None, pattern=None, simulation=None,
                  simulation_dir: str | None = None, recording: str | None = None, generated: Mapping | None = None,
                  timings: Mapping | None = None, commands: Sequence[str] | None = None,
@@ -1016,6 +1041,8 @@ def write_report(directory, *, demonstration=None, learn_result=None, pattern=No
                              "drumsticks, orange tip: touching the pad)."), "</div>"]
     top.append("</div>")
     sections.append("\n".join(top))
+    if simulation is not None:
+        sections.append(robot3d_section(d, simulation))
 
     if "demonstration" in figures:
         sections.append("<h2>Demonstration and learned pattern</h2>" + _figure_html(

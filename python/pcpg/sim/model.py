@@ -33,6 +33,7 @@ __all__ = [
     "DEFAULT_POSE",
     "JOINT_PARENT_CHILD",
     "joint_origin",
+    "model_links",
     "nao_arms_urdf",
     "write_urdf",
 ]
@@ -228,6 +229,12 @@ def _link_xml(link: Link) -> str:
     return "\n".join(out)
 
 
+def model_links(drumsticks: bool = False) -> tuple[Link, ...]:
+    """The links of the model (torso, both arms, and the sticks if ``drumsticks``), with their
+    shapes: what the URDF is made of and what the 3D view draws."""
+    return LINKS + ((_stick_link("L"), _stick_link("R")) if drumsticks else ())
+
+
 def nao_arms_urdf(drumsticks: bool = False) -> str:
     """Return the URDF (str) of NAO's torso and arms, optionally with a drumstick in each hand.
 
@@ -235,9 +242,7 @@ def nao_arms_urdf(drumsticks: bool = False) -> str:
     welded to the world. Joint limits (position, velocity, effort) and axes are NAO's, from
     :data:`pcpg.nao.ARM_JOINTS`.
     """
-    links = list(LINKS)
-    if drumsticks:
-        links += [_stick_link("L"), _stick_link("R")]
+    links = model_links(drumsticks)
     parts = ['<?xml version="1.0"?>', '<robot name="pcpg_nao_arms">']
     parts += [_link_xml(link) for link in links]
     for name, parent, child in JOINT_PARENT_CHILD:
