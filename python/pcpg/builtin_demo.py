@@ -9,7 +9,10 @@ How the recording is made (:func:`synthesize_drumming`, :func:`write_default_rec
 1. Arm joint angles in NAO's convention for drumming: both arms alternate (left and right in
    anti-phase) at a frequency between 1.5 and 2 Hz drawn from the seed; ShoulderPitch and
    ElbowRoll carry most of the motion, with second and third harmonics; ShoulderRoll and ElbowYaw
-   move a little. The person stands with the arms hanging, raises them into the drumming pose
+   move a little. The drumming pose is a drummer's: elbows by the sides, forearms forward (ElbowYaw
+   -1.2 on the left: the elbow bends in a vertical plane), the hands 11-18 cm either side of the
+   midline, so that sticks held along the forearms point forward and a little inward without
+   crossing. The person stands with the arms hanging, raises them into the drumming pose
    (1.5 s), drums for about 20 s and lowers them again.
 2. Forward kinematics of a human-proportioned skeleton (shoulders 0.36 m apart, upper arm 0.30 m,
    forearm 0.26 m, hand 0.08 m) standing 2.2 m in front of the sensor and facing it, with a slow
@@ -37,7 +40,7 @@ from .retarget import arm_forward_kinematics
 __all__ = ["synthesize_drumming", "write_default_recording", "default_demonstration", "NOMINAL_RATE"]
 
 NOMINAL_RATE = 30.0
-_REST = {"ShoulderPitch": 1.45, "ShoulderRoll": 0.12, "ElbowYaw": -0.2, "ElbowRoll": -0.15}
+_REST = {"ShoulderPitch": 1.45, "ShoulderRoll": 0.12, "ElbowYaw": -1.2, "ElbowRoll": -0.15}
 _REST_S, _RAISE_S, _DRUM_S = 1.0, 1.5, 20.0
 
 # human proportions (m)
@@ -72,10 +75,10 @@ def synthesize_drumming(t: np.ndarray, seed: int = 0) -> tuple[dict, dict]:
         ph = w * t + ph0 + off
         wave = np.sin(ph) + h2 * np.sin(2 * ph + 0.7) + h3 * np.sin(3 * ph + 1.9)
         drum = {
-            "ShoulderPitch": 0.85 + 0.28 * wave,
-            "ShoulderRoll": 0.22 + 0.04 * np.sin(ph + 0.3),
-            "ElbowYaw": -0.35 + 0.06 * np.sin(ph + 1.0),
-            "ElbowRoll": -(1.05 + 0.30 * (np.sin(ph + 0.6) + 0.5 * h2 * np.sin(2 * ph + 1.3))),
+            "ShoulderPitch": 1.0 + 0.28 * wave,
+            "ShoulderRoll": 0.15 + 0.04 * np.sin(ph + 0.3),
+            "ElbowYaw": -1.2 + 0.06 * np.sin(ph + 1.0),
+            "ElbowRoll": -(1.0 + 0.30 * (np.sin(ph + 0.6) + 0.5 * h2 * np.sin(2 * ph + 1.3))),
         }
         for k, v in drum.items():
             rest = _REST[k]

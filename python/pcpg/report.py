@@ -951,7 +951,7 @@ def robot3d_section(directory, simulation, name: str = "robot3d.html") -> str:
             f"<figcaption>The simulation's own shapes (the boxes, cylinders and spheres of the DART model"
             + (", the drumsticks and the pad" if simulation.pad is not None else "")
             + f") posed by its simulated joint angles at {view3d.VIEW_FPS:g} frames/s: drag to turn, scroll "
-            f"to zoom, play, pause or scrub the time in the bar below it. No network is needed; the view is "
+            f"to zoom, play, pause or scrub the time in the bar at its bottom. No network is needed; the view is "
             f"<a href='{src}'>{src}</a> beside this page (open it on its own for a full window).</figcaption></figure>")
 
 
