@@ -11,6 +11,7 @@ from .metrics import HitDetector, pattern_path
 from .model import DEFAULT_POSE, nao_arms_urdf, write_urdf
 from .servo import ComputedTorqueServo, ServoGains
 from .simulate import DrumPad, Impulse, SimulationResult, hold_pose, make_arms, place_pad, simulate
+from . import view3d  # noqa: E402 - the 3D view (needs meshcat's viewer only when it writes one)
 
 __all__ = [
     "simulate",
@@ -27,4 +28,5 @@ __all__ = [
     "make_arms",
     "place_pad",
     "pattern_path",
+    "view3d",
 ]

@@ -149,7 +149,10 @@ def _samples(result, fps):
 
 def body_poses(result, fps=VIEW_FPS, arms=None):
     """World transforms (F, 4, 4) of every body at ``fps`` frames per second, from DART's forward
-    kinematics of the simulated joint angles; returns ``(frame times, {body: transforms})``."""
+    kinematics of the simulated joint angles (``result.actual``).
+
+    Returns ``(times, steps, poses)``: the frames' times (s, from the run's start), the indices of
+    their control steps in ``result``, and ``{body name: (F, 4, 4) transforms}``."""
     from .simulate import make_arms
 
     idx = _samples(result, fps)
