@@ -16,6 +16,8 @@ Pictures (file names in the output directory):
 ``fig_period.png``         the recording's autocorrelation with the period estimate that starts
                            round 0 of repeated suggestion learning (and the learned period)
 ``report.json``            the key numbers of the report's table
+``robot3d.html``           the simulated robot in 3D (:mod:`pcpg.sim.view3d`, with ``pip install "pcpg[view]"``),
+                           a file of its own that the report embeds in an iframe
 
 When learning fails, :func:`write_failure_report` writes a page of the same style that explains
 the demonstration and why: the failure's reason at the top, every moving joint of the whole
