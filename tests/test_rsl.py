@@ -261,3 +261,16 @@ def test_the_result_does_not_depend_on_the_number_of_channels(channels):
                          + 0.3 * np.sin(2 * np.pi * 2.4 * t + rng.uniform(0, 6)) for _ in range(channels)])
     result = pcpg.learn(t, x)
     assert result.pattern.frequency_hz == pytest.approx(1.2, rel=1e-3)
+
+
+def test_a_round_confirmed_by_the_recordings_own_period_is_kept_over_a_later_harmonic():
+    """0.8 sin 1.5t + cos 3t - 1.4 sin 4.5t over 20 s (4.8 periods): the rounds wander between
+    the fundamental and the third harmonic, whose component is the largest. The round whose
+    fundamental the recording's own estimate confirms, with the lowest error, is kept; before,
+    only the next round could confirm one, and the last round (at 4.5 rad/s) was kept."""
+    t = np.arange(0.0, 20.0, 0.01)
+    x = 0.8 * np.sin(1.5 * t) + np.cos(3 * t) - 1.4 * np.sin(4.5 * t)
+    result = pcpg.learn(t, x)
+    assert abs(result.pattern.fundamental / 1.5 - 1) < 0.005, result.pattern.fundamental
+    kept = [r for r in result.rounds if r["best"]]
+    assert len(kept) == 1 and kept[0]["round"] == result.pattern.provenance["best_round"]

@@ -386,7 +386,7 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
   // ---- The kept round ---------------------------------------------------------------------------
   std::vector<double> fundamentals;
   for (const auto& pp : round_pattern) fundamentals.push_back(pp ? pp->fundamental() : 0.0);
-  const int chosen = rsl::choose_kept_round(result->rounds, fundamentals, tune);
+  const int chosen = rsl::choose_kept_round(result->rounds, fundamentals, w_estimate, tune);
   const std::shared_ptr<const Pattern> kept = round_pattern[static_cast<size_t>(chosen)];
   result->best_round = chosen;
   result->periodicity = round_periodicity[static_cast<size_t>(chosen)];

@@ -373,7 +373,6 @@ Result run_round(Learner& learner, const SignalView& signal, const RoundSchedule
   samples->phasor.assign(static_cast<size_t>(M), {});
   for (auto& z : samples->phasor) z.reserve(static_cast<size_t>(n));
   samples->short_mean_w.assign(static_cast<size_t>(M), 0.0);
-  samples->tail_mean_w.assign(static_cast<size_t>(M), 0.0);
   samples->mean_offset = Eigen::VectorXd::Zero(learner.channels());
   const int j0 = n - schedule.short_count;  // first sample of the short tail
   BatchOptions bo;
@@ -395,7 +394,6 @@ Result run_round(Learner& learner, const SignalView& signal, const RoundSchedule
       const double A = learner.amplitude()[i] * std::hypot(learner.x()[i], learner.y()[i]);
       samples->phasor[static_cast<size_t>(i)].push_back(std::polar(1.0, learner.oscillator_phase(i)) * A);
       if (j >= j0) samples->short_mean_w[static_cast<size_t>(i)] += learner.frequency()[i] / schedule.short_count;
-      samples->tail_mean_w[static_cast<size_t>(i)] += learner.frequency()[i] / n;
     }
   };
   const Result r = integrate(learner, signal, bo, history, progress, message, sample);
@@ -413,6 +411,8 @@ OscillatorReading read_oscillators(const RoundSamples& samples, const RoundSched
   const int j0 = chunks - schedule.short_count;
   const double n = static_cast<double>(schedule.short_count);
   const double t_end = samples.time.back();
+  // Whole passes of the loop in the tail (which starts a sample spacing before its first sample).
+  const double passes = std::floor((t_end - samples.time.front() + schedule.chunk) / loop_length + 1e-6);
   OscillatorReading out;
   out.loop_speed.assign(static_cast<size_t>(M), 0.0);
   out.local_speed = samples.short_mean_w;
@@ -440,18 +440,29 @@ OscillatorReading read_oscillators(const RoundSamples& samples, const RoundSched
     if (den > 0.0 && std::isfinite(den)) {
       const double speed = (n * stp - st * sp) / den;
       if (speed > 0.0 && std::abs(speed / speed_i - 1.0) < t.speed_agreement) {
-        // The mean state frequency over the last whole loop (the tail, or else the history),
-        // corrected by the integrator's ratio measured in the short tail.
-        double loop_mean = speed_i;
-        const Eigen::Index records = history.time.size();
-        if (schedule.chunk * chunks >= t.loop_coverage * loop_length) {
-          loop_mean = samples.tail_mean_w[si];
-        } else if (records >= 2) {
-          const double record_dt = (history.time[records - 1] - history.time[0]) / (records - 1);
-          const Eigen::Index span = std::min<Eigen::Index>(records, static_cast<Eigen::Index>(std::ceil(loop_length / record_dt)));
-          if (span * record_dt >= t.loop_coverage * loop_length) loop_mean = history.frequency.col(i).tail(span).mean();
+        if (passes >= 1.0) {
+          // The tail holds whole passes of the loop: the phase advance over them is the mean
+          // phase speed over the loop itself, whatever the tempo does inside it (the state
+          // frequency follows a changing tempo with a lag, and its ratio to the phase speed in
+          // the short tail is then no integrator's ratio).
+          const double t_from = t_end - passes * loop_length;
+          size_t j = 0;
+          while (j + 2 < samples.time.size() && samples.time[j + 1] <= t_from) ++j;
+          const double slope = (unwrapped[j + 1] - unwrapped[j]) / (samples.time[j + 1] - samples.time[j]);
+          const double u_from = unwrapped[j] + slope * (t_from - samples.time[j]);
+          out.loop_speed[si] = (unwrapped.back() - u_from) / (passes * loop_length);
+        } else {
+          // The mean state frequency over the last whole loop (from the history), corrected by
+          // the integrator's ratio measured in the short tail.
+          double loop_mean = speed_i;
+          const Eigen::Index records = history.time.size();
+          if (records >= 2) {
+            const double record_dt = (history.time[records - 1] - history.time[0]) / (records - 1);
+            const Eigen::Index span = std::min<Eigen::Index>(records, static_cast<Eigen::Index>(std::ceil(loop_length / record_dt)));
+            if (span * record_dt >= t.loop_coverage * loop_length) loop_mean = history.frequency.col(i).tail(span).mean();
+          }
+          out.loop_speed[si] = loop_mean * speed / speed_i;
         }
-        out.loop_speed[si] = loop_mean * speed / speed_i;
         speed_i = speed;  // for the phase average below (local speed)
       } else {
         out.loop_speed[si] = speed_i;
@@ -730,7 +741,7 @@ std::string decision_text(StopReason reason, const RoundFacts& f, const RslOptio
 }
 
 int choose_kept_round(const std::vector<RslRound>& rounds, const std::vector<double>& fundamentals,
-                      const RslTuning& t) {
+                      double estimate, const RslTuning& t) {
   const int n = static_cast<int>(fundamentals.size());
   int last = -1;
   for (int r = 0; r < n; ++r)
@@ -744,9 +755,11 @@ int choose_kept_round(const std::vector<RslRound>& rounds, const std::vector<dou
   double best = err(last);
   for (int r = last - 1; r >= 0; --r) {
     const double f = fundamentals[static_cast<size_t>(r)], next_f = fundamentals[static_cast<size_t>(r + 1)];
-    if (!(f > 0.0) || !(next_f > 0.0)) continue;
+    if (!(f > 0.0)) continue;
+    const bool by_next = next_f > 0.0 && std::abs(f / next_f - 1.0) < t.confirm_fundamental;
+    const bool by_estimate = estimate > 0.0 && std::abs(f / estimate - 1.0) <= t.estimate_anchor;
     const double e = err(r);
-    if (std::abs(f / next_f - 1.0) < t.confirm_fundamental && e < best / t.kept_round_margin) {
+    if ((by_next || by_estimate) && e < best / t.kept_round_margin) {
       best = e;
       chosen = r;
     }

@@ -106,7 +106,6 @@ struct RoundSamples {
   std::vector<double> time;                  ///< learner time of each sample
   std::vector<std::vector<Complex>> phasor;  ///< per oscillator: a_i r_i exp(i th_i) per sample
   std::vector<double> short_mean_w;          ///< per oscillator: state frequency over the short tail
-  std::vector<double> tail_mean_w;           ///< ... and over the whole tail
   Eigen::VectorXd mean_offset;               ///< per channel, normalised, over the tail
 };
 /// Integrates the learner over the loop for the round (one call; the tail sampled by the hook).
@@ -123,9 +122,11 @@ struct OscillatorReading {
 };
 /// The frequency that matters is the speed of the oscillator's phase, which locks to the signal;
 /// the state w_i differs from it by the integrator's error. Each phase is unwrapped against the
-/// advance w_i predicts and its slope fitted over the short tail; a drifting tempo makes the
-/// oscillator follow the local frequency, so the loop's mean state frequency (over the tail, or
-/// the history) corrected by that ratio is its speed.
+/// advance w_i predicts; its slope over the short tail is the local speed. A drifting tempo makes
+/// the oscillator follow the local frequency, and the pattern wants the loop's mean: when the
+/// tail holds whole passes of the loop, the phase advance over them; else the loop's mean state
+/// frequency (from the history) times the ratio of phase speed to state frequency in the short
+/// tail.
 OscillatorReading read_oscillators(const RoundSamples& samples, const RoundSchedule& schedule, const History& history,
                                    double loop_length, const RslTuning& t);
 
@@ -223,12 +224,13 @@ StopReason decide(const RoundFacts& f, const RslOptions& o);
 std::string decision_text(StopReason reason, const RoundFacts& f, const RslOptions& o);
 
 // ---- The kept round ----------------------------------------------------------------------
-/// The lowest waveform error among the rounds whose fundamental the next round confirmed
-/// (confirm_fundamental), and the last round with a fundamental; on a tie (kept_round_margin)
-/// the later round. `fundamentals`: per round, 0 where it had no pattern. -1 if none had one.
+/// The lowest waveform error among the rounds whose fundamental is confirmed, by the next round
+/// (confirm_fundamental) or by the recording's own estimate (`estimate`, rad/s; within
+/// estimate_anchor), and the last round with a fundamental; on a tie (kept_round_margin) the
+/// later round. `fundamentals`: per round, 0 where it had no pattern. -1 if none had one.
 /// On a steady beat (or a copy resampled to one) the error is the one against every period of
 /// the loop; a drifting beat smears that mean, and the last periods' error counts.
 int choose_kept_round(const std::vector<RslRound>& rounds, const std::vector<double>& fundamentals,
-                      const RslTuning& t);
+                      double estimate, const RslTuning& t);
 
 }  // namespace pcpg::rsl

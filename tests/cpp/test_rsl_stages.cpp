@@ -349,18 +349,24 @@ TEST(ChooseKeptRound, LowestConfirmedErrorAndTheLaterOnATie) {
   const pcpg::RslTuning t;
   // A steady beat: judged by the loop error.
   std::vector<pcpg::RslRound> rounds{round_with(0.2, 0.10, 0.0), round_with(0.2, 0.05, 0.0), round_with(0.2, 0.08, 0.0)};
-  EXPECT_EQ(rsl::choose_kept_round(rounds, {1.0, 1.0, 1.0}, t), 1);
-  // Round 1's fundamental was not confirmed by round 2 (1 % away): the last round.
-  EXPECT_EQ(rsl::choose_kept_round(rounds, {1.0, 1.0, 1.01}, t), 2);
+  EXPECT_EQ(rsl::choose_kept_round(rounds, {1.0, 1.0, 1.0}, 0.0, t), 1);
+  // Round 1's fundamental was not confirmed by round 2 (1 % away): the last round ...
+  EXPECT_EQ(rsl::choose_kept_round(rounds, {1.0, 1.0, 1.01}, 0.0, t), 2);
+  // ... unless the recording's own estimate confirms it; a round at a third of the estimate's
+  // period (a harmonic) is not confirmed by it.
+  EXPECT_EQ(rsl::choose_kept_round(rounds, {1.0, 1.0, 1.01}, 1.0, t), 1);
+  std::vector<pcpg::RslRound> harmonic{round_with(0.2, 0.05, 0.0), round_with(0.2, 0.04, 0.0),
+                                        round_with(0.2, 0.08, 0.0)};
+  EXPECT_EQ(rsl::choose_kept_round(harmonic, {1.0, 3.0, 3.3}, 1.0, t), 0);
   // A tie within 2 % goes to the later round.
   rounds[1].loop_error = 0.079;
-  EXPECT_EQ(rsl::choose_kept_round(rounds, {1.0, 1.0, 1.0}, t), 2);
+  EXPECT_EQ(rsl::choose_kept_round(rounds, {1.0, 1.0, 1.0}, 0.0, t), 2);
   // A drifting beat: judged by the last periods' error.
   std::vector<pcpg::RslRound> drift{round_with(0.05, 0.3, 1.0), round_with(0.09, 0.01, 1.0)};
-  EXPECT_EQ(rsl::choose_kept_round(drift, {1.0, 1.0}, t), 0);
+  EXPECT_EQ(rsl::choose_kept_round(drift, {1.0, 1.0}, 0.0, t), 0);
   // A round without a fundamental is never kept; none at all gives -1.
-  EXPECT_EQ(rsl::choose_kept_round(rounds, {1.0, 0.0, 0.0}, t), 0);
-  EXPECT_EQ(rsl::choose_kept_round(rounds, {0.0, 0.0, 0.0}, t), -1);
+  EXPECT_EQ(rsl::choose_kept_round(rounds, {1.0, 0.0, 0.0}, 0.0, t), 0);
+  EXPECT_EQ(rsl::choose_kept_round(rounds, {0.0, 0.0, 0.0}, 0.0, t), -1);
 }
 
 // ---- The whole loop's record --------------------------------------------------------------------

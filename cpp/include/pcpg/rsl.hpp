@@ -65,7 +65,7 @@ struct RslTuning {
   /// An oscillator's phase speed over the short tail is trusted when within this (relative) of
   /// its state frequency.
   double speed_agreement = 0.2;
-  /// A stretch of samples covers the loop when it is at least this share of it.
+  /// A stretch of the history covers the loop when it is at least this share of it.
   double loop_coverage = 0.9;
   /// A fundamental must repeat at least this many times in the recording.
   double min_periods = 2.0;
