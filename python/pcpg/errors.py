@@ -7,7 +7,7 @@ can tell them apart from programming errors.
 from __future__ import annotations
 
 __all__ = ["PcpgError", "DemonstrationError", "LearningError", "NoRhythmError", "PatternError", "PatternFileError", "SimulationError",
-           "OutputFileError", "InputFileError", "BatchError", "OptionError"]
+           "OutputFileError", "InputFileError", "BatchError", "OptionError", "RobotError"]
 
 
 class PcpgError(Exception):
@@ -68,3 +68,9 @@ class BatchError(PcpgError):
 
 class OptionError(PcpgError, ValueError):
     """An option is out of its documented range (the message names the option and the bound)."""
+
+
+class RobotError(PcpgError, RuntimeError):
+    """A robot run cannot start or went wrong: ``qi`` is missing, the robot is unreachable, the
+    pre-flight check refused the pattern, the connection was lost (the message says what the
+    robot was left doing)."""

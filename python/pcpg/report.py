@@ -930,10 +930,35 @@ def _atomic_write(path: Path, text: str) -> None:
     write_text(path, text)
 
 
+def _self_collision_sections(pattern_sweep: Mapping | None, simulation) -> list[str]:
+    """The self-collision section(s): the pattern's pre-flight sweep and the simulation's."""
+    out = []
+    sim_sweep = simulation.metrics.get("self_collision") if simulation is not None else None
+    for sweep, what in ((pattern_sweep, "the pattern's cycle (pre-flight check, kinematic)"),
+                        (sim_sweep, "the simulated run (the joints' simulated angles)")):
+        if not sweep or not sweep.get("checked"):
+            continue
+        sticks = "with drumsticks" if sweep.get("drumsticks") else "without drumsticks"
+        head = (f"<h2>Self-collision</h2><p>Checked along {html.escape(what)}: {int(sweep.get('samples', 0))} poses, "
+                f"{int(sweep.get('checked_pairs', 0))} body pairs (arm-arm, stick-stick, arm/stick-torso/head), "
+                f"{sticks}.</p>")
+        pairs = sweep.get("pairs") or []
+        if not pairs:
+            out.append(head + "<p>No pair touches.</p>")
+            continue
+        rows = []
+        for p in pairs:
+            spans = ", ".join(f"{a:.2f}-{b:.2f} s" for a, b in p.get("intervals_s", [])[:6])
+            rows.append((str(p.get("kind", "")), " - ".join(p.get("bodies", [])), spans, None))
+        out.append(head + "<p><b>These pairs touch</b> (a real NAO would hit itself here), with the times "
+                   "they are in contact:</p>" + _table_html(rows))
+    return out
+
+
 def write_report(directory, *, demonstration=None, learn_result=None, pattern=None, simulation=None,
                  simulation_dir: str | None = None, recording: str | None = None, generated: Mapping | None = None,
                  timings: Mapping | None = None, commands: Sequence[str] | None = None,
-                 title: str = "pcpg report") -> Path:
+                 title: str = "pcpg report", self_collision: Mapping | None = None) -> Path:
     """Draw the pictures and write ``report.html`` (self-contained) into ``directory``.
 
     Parameters
@@ -959,6 +984,9 @@ def write_report(directory, *, demonstration=None, learn_result=None, pattern=No
     commands : sequence of str, optional
         Command lines that reproduce the run step by step, shown in the report.
     title : str
+    self_collision : mapping, optional
+        A pre-flight self-collision sweep of the pattern (:func:`pcpg.preflight.check`'s
+        ``self_collision``); a simulation's own sweep is taken from its metrics.
 
     Returns
     -------
@@ -1056,6 +1084,7 @@ def write_report(directory, *, demonstration=None, learn_result=None, pattern=No
             "Grey ticks: when the commanded stick path passes the pad's top (the beat). Triangles: the "
             "contacts the physics simulation detected. Bottom: how early or late each hit came."))
 
+    sections += _self_collision_sections(self_collision, simulation)
     if commands:
         sections.append("<h2>Do it step by step</h2><p>The same run with the command line, from this "
                         "directory:</p><pre>" + html.escape("\n".join(commands)) + "</pre>")
@@ -1125,6 +1154,9 @@ def write_failure_report(directory, *, demonstration, reason: str, band=(0.2, 5.
     method : str, optional
         The learning method that failed.
     title : str
+    self_collision : mapping, optional
+        A pre-flight self-collision sweep of the pattern (:func:`pcpg.preflight.check`'s
+        ``self_collision``); a simulation's own sweep is taken from its metrics.
 
     Returns
     -------

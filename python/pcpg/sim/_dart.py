@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import SimulationError
-from .model import HAND_LINKS, STICK_LENGTH, STICK_LINKS, STICK_TIP_RADIUS, nao_arms_urdf
+from .model import HAND_LINKS, HEAD_CENTER, HEAD_RADIUS, STICK_LENGTH, STICK_LINKS, STICK_TIP_RADIUS, nao_arms_urdf
 
 __all__ = ["require_dartpy", "dartpy_available", "DartArms"]
 
@@ -319,6 +319,46 @@ class DartArms:
         right = bool(result.inCollision(self._sticks[1])) if self._sticks else False
         other = any(result.inCollision(b) for b in self._others)
         return (left, right, other)
+
+    # --- self-collision ---------------------------------------------------------------------
+    def _collision_group(self, body: str):
+        """A collision group of one body's shapes (cached); ``"head"`` is a fixed sphere."""
+        groups = self.__dict__.setdefault("_self_groups", {})
+        if body not in groups:
+            d = self._d
+            det = self.world.getConstraintSolver().getCollisionDetector()
+            g = det.createCollisionGroup()
+            if body == "head":
+                frame = d.dynamics.SimpleFrame(d.dynamics.Frame.World(), "head")
+                T = d.math.Isometry3()
+                T.set_identity()
+                T.set_translation(np.asarray(HEAD_CENTER, float))
+                frame.setRelativeTransform(T)
+                frame.setShape(d.dynamics.SphereShape(float(HEAD_RADIUS)))
+                self.__dict__.setdefault("_self_frames", []).append(frame)  # keep it alive
+                g.addShapeFrame(frame)
+            elif body in self._bodies:
+                g.addShapeFramesOf(self._bodies[body])
+            else:
+                raise SimulationError(f"no body {body!r} in the model; bodies: {sorted(self._bodies)} and 'head'")
+            groups[body] = g
+        return groups[body]
+
+    def self_collisions(self, pairs, q):
+        """(m, P) bool: for each row of ``q`` (m, n; our joint order) set as the positions, which
+        of the body ``pairs`` ((name, name), ...) touch (DART's collision detector on the model's
+        shapes; nothing is stepped). The state is restored afterwards."""
+        q = np.atleast_2d(np.asarray(q, float))
+        groups = [(self._collision_group(a), self._collision_group(b)) for a, b in pairs]
+        opt = self._collision_option
+        out = np.zeros((q.shape[0], len(groups)), bool)
+        saved = (self.skel.getPositions(), self.skel.getVelocities())
+        for i in range(q.shape[0]):
+            self.skel.setPositions(self._darts(q[i]))
+            out[i] = [ga.collide(gb, opt) for ga, gb in groups]
+        self.skel.setPositions(saved[0])
+        self.skel.setVelocities(saved[1])
+        return out
 
     # --- dynamics along a path -------------------------------------------------------------
     def inverse_dynamics_terms(self, q, qd, qdd):

@@ -154,6 +154,12 @@ STICK_LINKS = ("LStick", "RStick")
 # Height of the torso origin above the floor when NAO stands (used for pictures only).
 TORSO_HEIGHT = 0.333
 
+# NAO's head as one sphere for the self-collision check (torso frame, m): the neck joint is
+# 0.1265 m above the torso origin and the head's centre of mass 0.053 m above it (NAO V5).
+# The head is not a link of the model: it is fixed for the check, at HeadYaw = HeadPitch = 0.
+HEAD_CENTER = (0.0, 0.0, 0.18)
+HEAD_RADIUS = 0.065
+
 # (joint name, parent link, child link) in chain order.
 JOINT_PARENT_CHILD: tuple[tuple[str, str, str], ...] = tuple(
     (f"{side}{j}", parent, child)

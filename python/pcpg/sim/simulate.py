@@ -768,6 +768,10 @@ def simulate(pattern, duration, scene=None, speed=1.0, amplitude=1.0, dt=0.001,
         metrics["perturbation"] = rec
         metrics["recovery_time_s"] = rec["recovery_time_s"]
 
+    from ..preflight import self_collisions  # the simulated angles every 10 ms, against the model's shapes
+
+    every = max(1, int(round(0.01 / dt)))
+    metrics["self_collision"] = self_collisions(arms, Q[::every], T[::every])
     metrics = _finite_metrics(metrics)
     config = {"duration": duration, "scene": scene, "speed": speed, "amplitude": _jsonable(amplitude),
               "dt": dt, "perturbation": None if perturbation is None else perturbation.__dict__,
