@@ -493,6 +493,9 @@ def cmd_learn(args, console: Console) -> int:
             _failure_report(report_dir, demo, f"{exc}{hint}", args, console)
         raise type(exc)(f"{args.recording}: {exc}{hint}") from None
     console.detail(f"options: {json.dumps(result.options, default=str)}")
+    from .preflight import learned_pattern_sweep, learned_pattern_warning
+
+    collision = learned_pattern_sweep(result.pattern)  # kinematic, a fraction of a second
     html = None
     with atomic_file(out) as tmp:  # the pattern and the report are written both, or neither
         result.pattern.save(tmp)
@@ -501,7 +504,8 @@ def cmd_learn(args, console: Console) -> int:
 
             with atomic_directory(report_dir) as tmp_dir:
                 html = _report.write_report(tmp_dir, demonstration=demo, learn_result=result,
-                                            title=f"pcpg: learning {Path(args.recording).name}")
+                                            title=f"pcpg: learning {Path(args.recording).name}",
+                                            self_collision=collision)
     if result.rounds:
         console.result(rounds_table(result.rounds))
     console.result(_learn_summary(result))
@@ -509,6 +513,8 @@ def cmd_learn(args, console: Console) -> int:
 
     if (line := retargeting_line(demo.cleaning, demo.joint_names)) is not None:
         console.result(line)
+    for line in learned_pattern_warning(collision):
+        console.info(line)
     console.result(f"wrote {out} ({time.perf_counter() - t0:.1f} s)")
     if html is not None:
         console.result(f"report: {report_dir / html.name}")
@@ -688,6 +694,13 @@ def _simulation_summary(metrics: dict) -> list[str]:
     if metrics.get("beyond_max_speed"):
         lines.append(f"warning      speed x{metrics['speed']:g} is beyond NAO's limits for this pattern "
                      f"(x{metrics['max_speed_factor']:.2f}): expect saturated torques and lagging joints")
+    sc = metrics.get("self_collision")
+    if sc and sc.get("checked"):
+        from .preflight import collision_lines
+
+        found = collision_lines(sc, "")
+        lines.append("self-contact " + ("none" if not found else "; ".join(found[:3])
+                                         + (f" (+{len(found) - 3} more pairs)" if len(found) > 3 else "")))
     rtf = metrics.get("real_time_factor")
     lines.append(f"speed        simulated {metrics['duration_s']:.1f} s in {metrics['wall_time_s']:.1f} s"
                  + (f" (x{rtf:.1f} real time)" if rtf is not None else ""))
@@ -725,6 +738,43 @@ def cmd_simulate(args, console: Console) -> int:
     for line in _simulation_summary(result.metrics):
         console.result(line)
     console.result(f"wrote {out}/" + ("" if args.no_report else f"  (report: {out / 'report.html'})"))
+    return EXIT_OK
+
+
+def cmd_run_nao(args, console: Console) -> int:
+    from . import nao_runner
+
+    pattern = _load_pattern(args.pattern)
+    if args.url is None and args.dry_run is None:
+        raise _UserError("give --url tcp://HOST:9559 (the robot) or --dry-run PLAN.json (the plan, no robot)")
+    for out in (args.dry_run, args.log):
+        if out is not None:
+            _check_output_file(Path(out))
+    opts = nao_runner.RunOptions(
+        mode=args.mode, periods=args.periods, speed=args.speed, amplitude=args.amplitude,
+        max_speed=args.max_speed, max_amplitude=args.max_amplitude, rate=args.rate,
+        move_fraction=args.move_fraction, force=args.force, drumsticks=not args.no_sticks,
+        control=args.control, duration=args.duration)
+    if args.dry_run is not None:
+        summary = nao_runner.plan(pattern, opts, console.info)
+        summary.update(pattern=args.pattern, url=args.url, dry_run=True)
+        nao_runner.write_json(args.dry_run, summary)
+        console.result(f"wrote the plan {args.dry_run}: {len(summary['calls'])} ALMotion calls over "
+                       f"{summary['calls'][-1]['t'] + summary['calls'][-1].get('duration_s', 0.0):.1f} s "
+                       f"({args.mode} mode); nothing was connected")
+        return EXIT_OK
+    console.info(f"connecting to {args.url} ...")
+    motion = nao_runner.QiMotion(args.url)
+    try:
+        summary = nao_runner.run(pattern, motion, opts, console.info)
+    finally:
+        if args.log is not None:
+            nao_runner.write_json(args.log, {"pattern": args.pattern, "url": args.url, "mode": args.mode,
+                                             "calls": motion.calls})
+    if summary["stopped"]:
+        console.result(f"{summary['stopped']}: ramped down and returned to the start pose")
+        return 130
+    console.result(f"done: {args.mode} run of {args.pattern} on {args.url}, back at the start pose")
     return EXIT_OK
 
 
@@ -922,6 +972,35 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quick", action="store_true", help="a shorter GIF")
     p.add_argument("--no-report", action="store_true", help="no report.html")
     p.add_argument("-o", "--output", default="simulation", metavar="DIR", help="directory to write (default: simulation/)")
+
+    p = add("run-nao", "run a pattern on a real NAO (NAOqi, needs pcpg[nao])",
+            "Run the pattern on a NAO over NAOqi's messaging (the qi package: pip install 'pcpg[nao]'),\n"
+            "after a pre-flight check of limits and self-collision (refused unless --force). See docs/nao.md.\n"
+            "timeline: one angleInterpolation call with exact times; stream: the pattern generator at\n"
+            "--rate, setAngles, speed and amplitude changed through --control. Ctrl-C ramps down and returns\n"
+            "to the start pose.", cmd_run_nao)
+    p.add_argument("pattern", metavar="PATTERN.json")
+    p.add_argument("--url", metavar="tcp://HOST:9559", help="the robot's NAOqi address")
+    p.add_argument("--mode", choices=("timeline", "stream"), default="timeline", help="default: timeline")
+    p.add_argument("--periods", type=_positive(int), default=10, metavar="N",
+                   help="cycles to play, the first ramping in and the last out (default: 10)")
+    p.add_argument("--duration", type=_positive(), metavar="S", help="stream: seconds of rhythm instead of --periods")
+    p.add_argument("--speed", type=_positive(), default=1.0, metavar="X", help="frequency scale (default: 1)")
+    p.add_argument("--amplitude", type=_positive(), default=1.0, metavar="X", help="amplitude scale (default: 1)")
+    p.add_argument("--max-speed", type=_positive(), metavar="X",
+                   help="stream: the largest speed the control file may ask (checked; default: --speed)")
+    p.add_argument("--max-amplitude", type=_positive(), metavar="X",
+                   help="stream: the largest amplitude the control file may ask (checked; default: --amplitude)")
+    p.add_argument("--rate", type=_positive(), default=50.0, metavar="HZ",
+                   help="stream commands / timeline key frames per second (default: 50, ALMotion's cycle)")
+    p.add_argument("--move-fraction", type=_positive(), default=0.1, metavar="F",
+                   help="fraction of max speed for the move to the start pose (default: 0.1)")
+    p.add_argument("--control", metavar="FILE",
+                   help='stream: a JSON file read while running: {"speed": 1.2, "amplitude": 0.8, "stop": true}')
+    p.add_argument("--no-sticks", action="store_true", help="no drumsticks in the hands (self-collision check)")
+    p.add_argument("--force", action="store_true", help="run even when the pre-flight check finds problems")
+    p.add_argument("--dry-run", metavar="PLAN.json", help="write the plan (every call with its time); connect nothing")
+    p.add_argument("--log", metavar="LOG.json", help="write every call sent to the robot, with its time")
 
     p = add("demo", "the whole pipeline on the built-in drumming demonstration",
             "Generate a Kinect recording of a person drumming, load it, retarget it onto NAO, learn it\n"
