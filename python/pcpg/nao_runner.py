@@ -558,6 +558,14 @@ def _run_timeline(pattern, motion, opts, names, start, stop, info):
         handle.wait()
     except RobotError:
         pass  # the killed interpolation may report its cancellation
+    # where the robot's timeline stopped: the robot started it when the call arrived, later than
+    # sent (a long call takes a while to transfer); the key frame nearest its commanded angles
+    # within the last two seconds before ``elapsed`` tells the time
+    now_q = np.asarray(motion.call("getAngles", names, False), float)
+    window = (t >= elapsed - 2.0) & (t <= elapsed + 1e-9)
+    if np.any(window):
+        cand = np.nonzero(window)[0]
+        elapsed = float(t[cand[np.argmin(np.max(np.abs(q[cand] - now_q[None, :]), axis=1))]])
     w = pattern.fundamental * opts.speed
     period = 2 * math.pi / w
     e0 = float(_envelope(elapsed, total, period)) * opts.amplitude
@@ -566,7 +574,9 @@ def _run_timeline(pattern, motion, opts, names, start, stop, info):
     u = np.linspace(period / n, period, n)
     env = e0 * (1.0 - u / period)
     offsets = np.asarray(pattern.offsets, float)
+    model_now = offsets + e0 * (pattern.evaluate(w * elapsed) - offsets)
     qd = offsets[None, :] + env[:, None] * (pattern.evaluate(w * (elapsed + u)) - offsets[None, :])
+    qd += (now_q - model_now)[None, :] * (1.0 - u / period)[:, None]  # start exactly where it is, fade out
     motion.call("angleInterpolation", names, [qd[:, i].tolist() for i in range(len(names))],
                 [u.tolist()] * len(names), True, duration=period)
     info(f"stopped at {elapsed:.1f} s; ramped down over {period:.2f} s to the start pose")

@@ -1,0 +1,297 @@
+"""``pcpg run-nao`` against a stand-in for NAO behind the real transport.
+
+tests/fake_almotion.py is a real qi.Session listening on 127.0.0.1 with a service registered as
+``ALMotion``; it records every call with its time and enforces NAO's limits like the robot
+(unknown names rejected, angles clamped). The command line runs in a subprocess against it.
+Timing is not asserted here (machines are shared): benchmarks/bench_nao_stream.py measures it.
+"""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+from nao_helpers import FakeRobot, crossing_pattern, needs_qi
+from sim_helpers import make_pattern, needs_dart
+
+from pcpg import nao
+from pcpg.nao_runner import ARM_CHAINS, MIN_MOVE_TIME, PEAK_TO_MEAN, start_pose
+
+pytestmark = [needs_dart]
+
+ARM_AND_HANDS = set(nao.JOINT_NAMES) | {"LHand", "RHand"}
+
+
+def run_nao(*args, timeout=180):
+    return subprocess.run([sys.executable, "-m", "pcpg", "run-nao", *map(str, args)], capture_output=True,
+                          text=True, timeout=timeout)
+
+
+def popen_nao(*args):
+    return subprocess.Popen([sys.executable, "-m", "pcpg", "run-nao", *map(str, args)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+
+
+@pytest.fixture
+def robot(tmp_path):
+    r = FakeRobot(tmp_path / "calls.jsonl")
+    yield r
+    r.stop()
+
+
+@pytest.fixture(scope="module")
+def drum_file(tmp_path_factory):
+    path = tmp_path_factory.mktemp("nao") / "drum.json"
+    make_pattern().save(path)
+    return path
+
+
+@pytest.fixture(scope="module")
+def crossing_file(tmp_path_factory):
+    path = tmp_path_factory.mktemp("nao") / "crossing.json"
+    crossing_pattern().save(path)
+    return path
+
+
+def _joints_of(call):
+    names = call["args"][0]
+    return [names] if isinstance(names, str) else names
+
+
+def _assert_safe_sequence(robot, pattern):
+    """Stiffness on the arms only, then the bounded move, every command inside the limits."""
+    calls = robot.calls()
+    methods = [c["method"] for c in calls]
+    assert methods[0] == "getAngles"
+    stiff = [c for c in calls if c["method"] in ("setStiffnesses", "stiffnessInterpolation")]
+    assert stiff and all(set(c["args"][0]) == set(ARM_CHAINS) for c in stiff)
+    assert set().union(*(c["joints"] for c in stiff)) == ARM_AND_HANDS  # no head, no legs
+    first_motion = next(i for i, c in enumerate(calls) if c["method"] in ("angleInterpolation", "setAngles"))
+    assert methods.index(stiff[0]["method"]) < first_motion
+    move = calls[first_motion]
+    assert move["method"] == "angleInterpolation"
+    # the move starts where the robot was and lasts at least distance / (fraction vmax)
+    before = dict(zip(nao.JOINT_NAMES, calls[0]["result"]))
+    start = start_pose(pattern)
+    names = _joints_of(move)
+    assert [a if isinstance(a, float) else a[-1] for a in move["args"][1]] == pytest.approx([start[n] for n in names])
+    duration = move["duration"]
+    fraction = 0.5
+    bound = max(abs(start[n] - before[n]) / (fraction * nao.joint(n).velocity) for n in names)
+    assert duration >= bound and duration >= PEAK_TO_MEAN * bound - 1e-6 and duration >= MIN_MOVE_TIME
+    assert move["max_velocity_ratio"] <= fraction
+    for c in calls:
+        if c["method"] in ("setAngles", "angleInterpolation"):
+            assert c["clamped"] == [], c  # nothing beyond NAO's position limits
+            assert set(_joints_of(c)) <= set(nao.JOINT_NAMES)
+        if c["method"] == "setAngles":
+            assert c["fraction_ok"]
+        if c["method"] == "angleInterpolation":
+            assert c["max_velocity_ratio"] <= 1.0, c  # key frames within the velocity limits
+    return calls
+
+
+def _deviation(pattern, names, angles):
+    """Largest distance (rad) of each row of ``angles`` (m, C) from the start pose."""
+    start = start_pose(pattern)
+    return np.max(np.abs(np.asarray(angles) - np.array([start[n] for n in names])[None, :]), axis=1)
+
+
+def _final_pose(robot, names):
+    import qi
+
+    s = qi.Session()
+    s.connect(robot.url)
+    try:
+        return dict(zip(names, s.service("ALMotion").getAngles(names, True)))
+    finally:
+        s.close()
+
+
+@needs_qi
+def test_timeline_run_is_safe_ramped_and_ends_at_the_start_pose(robot, drum_file):
+    pattern = make_pattern()
+    r = run_nao(drum_file, "--url", robot.url, "--periods", 4, "--move-fraction", 0.5)
+    assert r.returncode == 0, r.stderr
+    assert "Traceback" not in r.stderr and "pre-flight check passed" in r.stderr
+    calls = _assert_safe_sequence(robot, pattern)
+    interp = [c for c in calls if c["method"] == "angleInterpolation"]
+    assert len(interp) == 2  # the move, then the whole run as one call
+    run = interp[1]
+    names = _joints_of(run)
+    times = np.array(run["args"][2][0])
+    assert all(t == run["args"][2][0] for t in run["args"][2])  # the same exact times for every joint
+    period = pattern.period
+    assert times[-1] == pytest.approx(4 * period, rel=1e-9)
+    assert np.all(np.diff(times) > 0) and np.diff(times) == pytest.approx(1 / 50, rel=0.05)
+    dev = _deviation(pattern, names, np.array(run["args"][1]).T)
+    q = lambda a, b: dev[(times > a * period) & (times <= b * period)].max()  # noqa: E731
+    # amplitude grows over the first period, is full in the middle, shrinks over the last
+    assert q(0, 0.25) < q(0.25, 0.5) < q(0.5, 1.0) <= q(1, 3) + 1e-9
+    assert q(3.5, 4) < q(3, 3.5) <= q(1, 3) + 1e-9
+    assert dev[-1] < 1e-9  # the last key frame is the start pose
+    final = _final_pose(robot, names)
+    start = start_pose(pattern)
+    assert [final[n] for n in names] == pytest.approx([start[n] for n in names], abs=1e-6)
+
+
+@needs_qi
+def test_stream_run_is_safe_ramped_and_follows_the_control_file(robot, drum_file, tmp_path):
+    pattern = make_pattern()
+    control = tmp_path / "control.json"
+    control.write_text(json.dumps({"amplitude": 1.0}))
+    proc = popen_nao(drum_file, "--url", robot.url, "--mode", "stream", "--periods", 12, "--move-fraction", 0.5,
+                     "--control", control, "--max-amplitude", 1.0)
+    robot.wait_for("setAngles", 100)
+    control.write_text(json.dumps({"amplitude": 0.4}))  # smaller while it runs
+    out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 0, err
+    assert "Traceback" not in err and "control: amplitude x0.4" in err
+    calls = _assert_safe_sequence(robot, pattern)
+    sets = [c for c in calls if c["method"] == "setAngles"]
+    names = _joints_of(sets[0])
+    dev = _deviation(pattern, names, [c["args"][1] for c in sets])
+    t = np.array([c["t"] for c in sets]) - sets[0]["t"]
+    period = pattern.period
+    first = [dev[(t >= a * period) & (t < (a + 0.25) * period)].max() for a in (0, 0.25, 0.5, 0.75)]
+    assert first == sorted(first) and first[0] < 0.5 * first[-1]  # ramped in over the first period
+    full = dev[(t > 1.5 * period) & (t < 4 * period)].max()
+    late = np.nonzero(dev > 0.5 * full)[0][-1]
+    assert dev[late:].max() <= full + 1e-9 and dev[-1] < 1e-3  # ramped out to the start pose
+    # the smaller amplitude took effect while running, with no jump: steps stay small
+    assert dev[(t > 8 * period) & (t < 10 * period)].max() < 0.6 * full
+    steps = np.max(np.abs(np.diff(np.array([c["args"][1] for c in sets]), axis=0)), axis=1)
+    assert steps.max() < 0.2
+    back = [c for c in calls if c["method"] == "angleInterpolation"][-1]
+    assert back["t"] > sets[-1]["t"]
+    final = _final_pose(robot, names)
+    start = start_pose(pattern)
+    assert [final[n] for n in names] == pytest.approx([start[n] for n in names], abs=1e-6)
+
+
+@needs_qi
+@pytest.mark.parametrize("mode", ["stream", "timeline"])
+def test_ctrl_c_ramps_down_and_returns_to_the_start_pose(robot, drum_file, mode):
+    pattern = make_pattern()
+    proc = popen_nao(drum_file, "--url", robot.url, "--mode", mode, "--periods", 200, "--move-fraction", 0.5)
+    robot.wait_for("setAngles" if mode == "stream" else "angleInterpolation", 60 if mode == "stream" else 2)
+    time.sleep(1.5)  # well into the rhythm
+    t_int = time.monotonic()
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert "interrupted" in err and "Traceback" not in err
+    assert "returned to the start pose" in out
+    calls = robot.calls()
+    names = list(pattern.channel_names)
+    if mode == "stream":
+        after = [c for c in calls if c["method"] == "setAngles" and c["t"] > t_int]
+        dev = _deviation(pattern, names, [c["args"][1] for c in after])
+        assert dev[0] > 0.05 and dev[-1] < 1e-3  # from the rhythm down to the start pose
+        assert len(after) * 0.02 < 3 * pattern.period + 5  # ramped down, not the 200 periods
+    else:
+        kill = [c for c in calls if c["method"] == "killTasksUsingResources"]
+        assert len(kill) == 1 and kill[0]["t"] > t_int
+        down = [c for c in calls if c["method"] == "angleInterpolation"][-1]
+        assert down["t"] >= kill[0]["t"]
+        dev = _deviation(pattern, names, np.array(down["args"][1]).T)
+        assert dev[0] > 0.05 and dev[-1] < 1e-9 and down["max_velocity_ratio"] <= 1.0
+    final = _final_pose(robot, names)
+    start = start_pose(pattern)
+    assert [final[n] for n in names] == pytest.approx([start[n] for n in names], abs=1e-6)
+
+
+@needs_qi
+def test_a_dropped_connection_is_reported_with_a_nonzero_exit(robot, drum_file):
+    proc = popen_nao(drum_file, "--url", robot.url, "--mode", "stream", "--periods", 200, "--move-fraction", 0.5)
+    robot.wait_for("setAngles", 30)
+    robot.kill()
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 1, err
+    assert "Traceback" not in err and "internal error" not in err
+    assert f"connection to {robot.url} lost" in err
+    assert "could not reconnect" in err and "holds its last command" in err
+
+
+@needs_qi
+def test_crossing_sticks_are_refused_and_run_only_with_force_after_a_warning(robot, crossing_file):
+    r = run_nao(crossing_file, "--url", robot.url, "--periods", 2, "--move-fraction", 0.5)
+    assert r.returncode == 1
+    assert "pre-flight check refused" in r.stderr and "LStick-RStick (stick-stick)" in r.stderr
+    assert "--force" in r.stderr and "Traceback" not in r.stderr
+    assert [c["method"] for c in robot.calls()] == ["getAngles"]  # nothing moved, no stiffness
+    r = run_nao(crossing_file, "--url", robot.url, "--periods", 2, "--move-fraction", 0.5, "--force")
+    assert r.returncode == 0, r.stderr
+    warn = r.stderr.index("WARNING: running anyway because of --force")
+    assert r.stderr.index("LStick-RStick") < warn < r.stderr.index("moving to the start pose")
+    assert any(c["method"] == "angleInterpolation" for c in robot.calls())
+    # without sticks in the hands the same pattern passes
+    r = run_nao(crossing_file, "--url", robot.url, "--periods", 2, "--move-fraction", 0.5, "--no-sticks")
+    assert r.returncode == 0 and "WARNING" not in r.stderr
+
+
+@needs_qi
+def test_the_fake_robot_rejects_unknown_names_and_clamps_like_almotion(robot):
+    import qi
+
+    s = qi.Session()
+    s.connect(robot.url)
+    m = s.service("ALMotion")
+    with pytest.raises(RuntimeError, match="unknown joint or chain name 'LFoo'"):
+        m.setAngles(["LFoo"], [0.1], 0.5)
+    m.angleInterpolation(["LElbowRoll"], [[0.5]], [[0.2]], True)  # beyond its upper limit -0.035
+    assert m.getAngles(["LElbowRoll"], True)[0] == pytest.approx(nao.joint("LElbowRoll").upper, abs=1e-6)
+    assert robot.calls("angleInterpolation")[-1]["clamped"] == ["LElbowRoll"]
+    s.close()
+
+
+def test_dry_run_writes_the_plan_without_connecting_or_qi(tmp_path, drum_file):
+    plan = tmp_path / "plan.json"
+    code = ("import sys; sys.modules['qi'] = None; from pcpg.cli import main; "
+            f"sys.exit(main(['run-nao', {str(drum_file)!r}, '--dry-run', {str(plan)!r}, '--periods', '3']))")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    data = json.loads(plan.read_text())
+    assert data["dry_run"] and data["preflight"]["ok"]
+    methods = [c["method"] for c in data["calls"]]
+    assert methods == ["getAngles", "stiffnessInterpolation", "angleInterpolation", "angleInterpolation"]
+    move = data["calls"][2]
+    assert move["t"] == pytest.approx(0.5)  # after the stiffness ramp
+    # planned from the farthest angles within the limits: the longest move at 0.1 of max speed
+    start = start_pose(make_pattern())
+    worst = max(max(start[n] - nao.joint(n).lower, nao.joint(n).upper - start[n]) / (0.1 * nao.joint(n).velocity)
+                for n in start)
+    assert move["duration_s"] == pytest.approx(PEAK_TO_MEAN * worst)
+    assert data["calls"][3]["t"] == pytest.approx(0.5 + move["duration_s"])
+    assert data["calls"][3]["duration_s"] == pytest.approx(3 * make_pattern().period)
+    # stream mode: every setAngles planned at 50 Hz
+    r = subprocess.run([sys.executable, "-c", code.replace("'3']", "'3', '--mode', 'stream']")],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    sets = [c for c in json.loads(plan.read_text())["calls"] if c["method"] == "setAngles"]
+    assert np.diff([c["t"] for c in sets]) == pytest.approx(0.02)
+
+
+def test_run_nao_needs_a_url_or_a_dry_run_and_refuses_without_qi(tmp_path, drum_file):
+    r = run_nao(drum_file)
+    assert r.returncode == 1 and "give --url" in r.stderr
+    code = ("import sys; sys.modules['qi'] = None; from pcpg.cli import main; "
+            f"sys.exit(main(['run-nao', {str(drum_file)!r}, '--url', 'tcp://127.0.0.1:9']))")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 1 and "needs the 'qi' package" in r.stderr and "pcpg[nao]" in r.stderr
+
+
+@needs_qi
+def test_an_unreachable_robot_is_one_clear_line(drum_file):
+    import socket
+
+    with socket.socket() as s:  # a port nobody listens on
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    r = run_nao(drum_file, "--url", f"tcp://127.0.0.1:{port}", "--periods", 2)
+    assert r.returncode == 1 and "cannot reach ALMotion" in r.stderr and "Traceback" not in r.stderr

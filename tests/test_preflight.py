@@ -1,0 +1,138 @@
+"""The pre-flight check: NAO's limits at the requested speed and amplitude, and self-collision."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from nao_helpers import crossing_pattern
+from sim_helpers import make_pattern, needs_dart
+
+from pcpg import nao, preflight
+
+pytestmark = needs_dart
+
+
+def test_the_drumming_pattern_passes_at_its_own_speed():
+    rep = preflight.check(make_pattern(), 1.0, 1.0)
+    assert rep.ok, rep.problems
+    assert rep.self_collision["checked"] and not rep.self_collision["any"]
+    # about 100 poses a second over one period, at three stages of the amplitude ramp
+    period = 1 / 1.7
+    assert rep.self_collision["samples_per_period"] >= math.ceil(100 * period)
+    assert set(rep.self_collision["amplitude_stages"]) == {"0", "0.5", "1"}
+    assert set(rep.position) == set(make_pattern().channel_names)
+
+
+def test_too_fast_is_refused_by_velocity_and_effort_with_the_joint_named():
+    rep = preflight.check(make_pattern(), 1.0, 1.0)
+    sv, se = rep.velocity["speed_factor"], rep.effort["speed_factor"]
+    fast = preflight.check(make_pattern(), 1.05 * max(sv, se), 1.0)
+    kinds = {p.split(":")[0] for p in fast.problems}
+    assert kinds == {"velocity", "effort"}
+    assert rep.velocity["limiting_joint"] in " ".join(fast.problems)
+    # just below the lower factor: fine
+    assert preflight.check(make_pattern(), 0.95 * min(sv, se), 1.0).ok
+
+
+def test_beyond_a_position_limit_is_refused():
+    p = make_pattern()
+    # LElbowRoll: offset -1.0 rad, swing about 0.3 rad; at amplitude x2.5 it reaches past -1.545
+    rep = preflight.check(p, 1.0, 2.5)
+    assert not rep.ok
+    assert not rep.position["LElbowRoll"]["ok"]
+    assert any(s.startswith("position: LElbowRoll") for s in rep.problems)
+    assert rep.position["LElbowRoll"]["min"] < nao.joint("LElbowRoll").lower
+
+
+def test_crossing_sticks_are_found_with_the_pair_and_the_times():
+    pat = crossing_pattern()
+    rep = preflight.check(pat, 1.0, 1.0)
+    assert not rep.ok
+    pairs = {tuple(p["bodies"]): p for p in rep.self_collision["pairs"]}
+    assert ("LStick", "RStick") in pairs
+    p = pairs[("LStick", "RStick")]
+    assert p["kind"] == "stick-stick"
+    # the elbows bend in during the second half of the cycle: contact there, not in the first
+    period = pat.period
+    for a, b in p["intervals_s"]:
+        assert 0.45 * period <= a <= b < period
+    assert any("self-collision: LStick-RStick" in s for s in rep.problems)
+    # the start pose (amplitude 0) is clear, and without sticks nothing touches
+    assert rep.self_collision["amplitude_stages"]["0"] is False
+    assert preflight.check(pat, 1.0, 1.0, drumsticks=False).ok
+
+
+def test_the_sweep_reports_contact_at_a_known_pose_and_none_apart():
+    from pcpg.sim.model import DEFAULT_POSE
+    from pcpg.sim.simulate import JOINTS, make_arms
+
+    arms = make_arms(drumsticks=True)
+    apart = np.array([DEFAULT_POSE[j] for j in JOINTS])
+    # both hands swung in front of the chest until they meet: ShoulderRoll inwards, elbows bent in
+    together = apart.copy()
+    for j, v in {"LShoulderPitch": 0.0, "LShoulderRoll": 0.0, "LElbowYaw": 0.0, "LElbowRoll": -0.79,
+                 "RShoulderPitch": 0.0, "RShoulderRoll": 0.0, "RElbowYaw": 0.0, "RElbowRoll": 0.79}.items():
+        together[JOINTS.index(j)] = v
+    sweep = preflight.self_collisions(arms, np.array([apart, together, apart]), np.array([0.0, 0.01, 0.02]))
+    bodies = {tuple(p["bodies"]) for p in sweep["pairs"]}
+    assert ("LHand", "RHand") in bodies
+    assert all(p["intervals_s"] == [[0.01, 0.01]] for p in sweep["pairs"])
+    # the arms resting at the default pose touch nothing (no false contact at the joints)
+    assert not preflight.self_collisions(arms, apart[None], np.zeros(1))["any"]
+
+
+def test_the_pairs_cover_the_classes_the_check_promises():
+    pairs = preflight.collision_pairs(True)
+    kinds = {k for _, _, k in pairs}
+    assert kinds == {"arm-arm", "stick-stick", "arm-torso", "arm-head"}
+    assert ("LShoulder", "torso", "arm-torso") not in pairs  # they meet at their joint
+    assert not any(a[0] == b[0] and b not in ("torso", "head") for a, b, _ in pairs)  # no arm against itself
+    assert all("Stick" not in a + b for a, b, _ in preflight.collision_pairs(False))
+
+
+def test_simulate_metrics_hold_the_simulated_runs_self_collision():
+    from pcpg.sim import simulate
+
+    m = simulate(crossing_pattern(), 1.3, drumsticks=True, warmup=0.5).metrics
+    sc = m["self_collision"]
+    assert sc["checked"] and sc["drumsticks"]
+    assert ("LStick", "RStick") in {tuple(p["bodies"]) for p in sc["pairs"]}
+    assert sc["samples"] == pytest.approx(130, abs=1)  # every 10 ms
+    clean = simulate(make_pattern(), 0.5).metrics["self_collision"]
+    assert clean["checked"] and not clean["any"]
+
+
+def test_learn_warns_when_the_learned_pattern_self_collides():
+    sweep = preflight.learned_pattern_sweep(crossing_pattern())
+    lines = preflight.learned_pattern_warning(sweep)
+    assert lines and lines[0].startswith("warning") and "self-collides" in lines[0]
+    assert any("LStick-RStick" in s for s in lines)
+    assert preflight.learned_pattern_warning(preflight.learned_pattern_sweep(make_pattern())) == []
+
+
+def test_the_report_has_a_self_collision_section(tmp_path):
+    from pcpg import report
+
+    sweep = preflight.check(crossing_pattern(), 1.0, 1.0).self_collision
+    html = report.write_report(tmp_path, pattern=crossing_pattern(), self_collision=sweep).read_text()
+    assert "<h2>Self-collision</h2>" in html and "LStick - RStick" in html and "stick-stick" in html
+
+
+def test_pcpg_learn_prints_the_warning_for_the_builtin_drumming(tmp_path):
+    """The built-in demonstration's learned drumming crosses the sticks in front of the body."""
+    from pcpg.builtin_demo import write_default_recording
+
+    rec = tmp_path / "d.kinect.txt"
+    write_default_recording(rec, seed=0)
+    r = subprocess.run([sys.executable, "-m", "pcpg", "learn", str(rec), "-o", str(tmp_path / "p.json")],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    sweep = preflight.learned_pattern_sweep(__import__("pcpg").Pattern.load(tmp_path / "p.json"))
+    if sweep["any"]:
+        assert "self-collides" in r.stderr and "Stick" in r.stderr
+    else:
+        assert "self-collides" not in r.stderr
