@@ -755,8 +755,11 @@ def cmd_run_nao(args, console: Console) -> int:
         max_speed=args.max_speed, max_amplitude=args.max_amplitude, rate=args.rate,
         move_fraction=args.move_fraction, force=args.force, drumsticks=not args.no_sticks,
         control=args.control, duration=args.duration)
+    def warn(message: str) -> None:  # the pre-flight problems show even with --quiet
+        print(message, file=console.err, flush=True)
+
     if args.dry_run is not None:
-        summary = nao_runner.plan(pattern, opts, console.info)
+        summary = nao_runner.plan(pattern, opts, console.info, warn)
         summary.update(pattern=args.pattern, url=args.url, dry_run=True)
         nao_runner.write_json(args.dry_run, summary)
         console.result(f"wrote the plan {args.dry_run}: {len(summary['calls'])} ALMotion calls over "
@@ -766,7 +769,7 @@ def cmd_run_nao(args, console: Console) -> int:
     console.info(f"connecting to {args.url} ...")
     motion = nao_runner.QiMotion(args.url)
     try:
-        summary = nao_runner.run(pattern, motion, opts, console.info)
+        summary = nao_runner.run(pattern, motion, opts, console.info, warn=warn)
     finally:
         if args.log is not None:
             nao_runner.write_json(args.log, {"pattern": args.pattern, "url": args.url, "mode": args.mode,

@@ -451,7 +451,7 @@ def _check(pattern, opts: RunOptions, hold: dict, current: dict | None, start: d
 
 
 def run(pattern, motion: _Motion, opts: RunOptions, info: Callable[[str], None] = print, *,
-        known_pose: bool = True) -> dict:
+        known_pose: bool = True, warn: Callable[[str], None] | None = None) -> dict:
     """Run ``pattern`` on ``motion`` (:class:`QiMotion` or :class:`PlannedMotion`).
 
     Returns a summary dict (``preflight``, ``calls``, ``stopped`` ...). Raises
@@ -460,6 +460,11 @@ def run(pattern, motion: _Motion, opts: RunOptions, info: Callable[[str], None] 
     the start pose). ``known_pose`` False: the robot's angles are not known (a dry run).
     """
     opts.validate()
+    warn = info if warn is None else warn  # the pre-flight problems and the --force warning
+    if opts.mode == "timeline" and opts.periods * pattern.period / opts.speed > MAX_DURATION:
+        raise RobotError(f"{opts.periods} periods at speed x{opts.speed:g} last "
+                         f"{opts.periods * pattern.period / opts.speed:.0f} s; a timeline run lasts at most "
+                         f"{MAX_DURATION:g} s (use --mode stream for longer runs)")
     from .sim.simulate import _channel_index
 
     try:
@@ -479,11 +484,11 @@ def run(pattern, motion: _Motion, opts: RunOptions, info: Callable[[str], None] 
     if problems:
         listing = "\n".join(f"  - {p}" for p in problems)
         if not opts.force:
-            info(f"pre-flight check: {len(problems)} problem{'s' if len(problems) != 1 else ''}:\n{listing}")
+            warn(f"pre-flight check: {len(problems)} problem{'s' if len(problems) != 1 else ''}:\n{listing}")
             raise RobotError(f"pre-flight check refused the pattern ({len(problems)} problem"
                              f"{'s' if len(problems) != 1 else ''}, listed above; nothing was moved): "
                              f"fix the pattern, lower --speed/--amplitude, or pass --force to run it anyway")
-        info(f"WARNING: the pre-flight check found {len(problems)} problem{'s' if len(problems) != 1 else ''}:\n"
+        warn(f"WARNING: the pre-flight check found {len(problems)} problem{'s' if len(problems) != 1 else ''}:\n"
              f"{listing}\nWARNING: running anyway because of --force: the robot may hit itself or its limits")
     else:
         info(f"pre-flight check passed: limits at speed x{opts.max_speed:g}, amplitude x{opts.max_amplitude:g}; "
@@ -661,14 +666,15 @@ def _run_stream(pattern, motion, opts, names, start, stop, control, info):
     return reason
 
 
-def plan(pattern, opts: RunOptions, info: Callable[[str], None] = lambda s: None) -> dict:
+def plan(pattern, opts: RunOptions, info: Callable[[str], None] = lambda s: None,
+         warn: Callable[[str], None] | None = None) -> dict:
     """The dry run: the exact call sequence with times, without connecting (see module notes).
 
     Refuses like :func:`run` when the pre-flight check fails and ``opts.force`` is not set."""
     start = start_pose(pattern)
     pose = farthest_pose(start)
     motion = PlannedMotion(pose)
-    summary = run(pattern, motion, opts, info, known_pose=False)
+    summary = run(pattern, motion, opts, info, known_pose=False, warn=warn)
     summary["notes"] = [
         "dry run: nothing was connected; times are planned, from the first call",
         "the robot's current angles are unknown: the move to the start pose is planned from the angles "
