@@ -295,3 +295,37 @@ def test_an_unreachable_robot_is_one_clear_line(drum_file):
         port = s.getsockname()[1]
     r = run_nao(drum_file, "--url", f"tcp://127.0.0.1:{port}", "--periods", 2)
     assert r.returncode == 1 and "cannot reach ALMotion" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_the_control_file_is_read_when_it_changes_and_bounded_by_the_checked_maxima(tmp_path):
+    from pcpg.nao_runner import RunOptions, _Control
+
+    path = tmp_path / "control.json"
+    said = []
+    opts = RunOptions(mode="stream", speed=1.0, amplitude=1.0, max_speed=1.5).validate()
+    c = _Control(str(path), opts, said.append)
+    c.poll(0.0)  # no file yet: nothing changes
+    assert (c.speed, c.amplitude, c.stop) == (1.0, 1.0, False)
+    path.write_text('{"speed": 1.2, "amplitude": 0.5}')
+    c.poll(1.0)
+    assert (c.speed, c.amplitude) == (1.2, 0.5)
+    path.write_text('{"speed": 3, "amplitude": 2}')  # beyond what the pre-flight check checked
+    c.poll(2.0)
+    assert (c.speed, c.amplitude) == (1.5, 1.0)
+    assert any("beyond the checked maximum 1.5" in s for s in said)
+    path.write_text("{not json")
+    c.poll(3.0)
+    assert (c.speed, c.amplitude) == (1.5, 1.0) and any("ignored" in s for s in said)
+    path.write_text('{"speed": 0, "amplitude": "x", "stop": true}')
+    c.poll(4.0)
+    assert c.speed == 1.5 and c.amplitude == 1.0 and c.stop
+
+
+def test_options_out_of_range_are_refused_with_the_reason():
+    from pcpg.errors import RobotError
+    from pcpg.nao_runner import RunOptions
+
+    for kwargs, text in (({"periods": 1}, "periods"), ({"mode": "fast"}, "mode"), ({"rate": 1000}, "rate"),
+                         ({"move_fraction": 2}, "move fraction"), ({"speed": 1.2, "max_speed": 1.0}, "max_speed")):
+        with pytest.raises(RobotError, match=text):
+            RunOptions(**kwargs).validate()

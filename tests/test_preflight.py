@@ -136,3 +136,21 @@ def test_pcpg_learn_prints_the_warning_for_the_builtin_drumming(tmp_path):
         assert "self-collides" in r.stderr and "Stick" in r.stderr
     else:
         assert "self-collides" not in r.stderr
+
+
+def test_pcpg_simulate_prints_and_saves_the_preflight_check(tmp_path):
+    import json
+
+    path = tmp_path / "drum.json"
+    make_pattern().save(path)
+    out = tmp_path / "sim"
+    r = subprocess.run([sys.executable, "-m", "pcpg", "simulate", str(path), "--scene", "none", "--speed", "3",
+                        "--duration", "0.5", "--no-report", "-o", str(out)], capture_output=True, text=True,
+                       timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert "pre-flight   2 problems: pcpg run-nao would refuse" in r.stdout
+    assert "velocity: RElbowRoll" in r.stdout or "velocity: LElbowRoll" in r.stdout
+    assert "self-contact none" in r.stdout
+    saved = json.loads((out / "metrics.json").read_text())["metrics"]
+    assert saved["preflight"]["ok"] is False and len(saved["preflight"]["problems"]) == 2
+    assert saved["self_collision"]["checked"] and not saved["self_collision"]["any"]

@@ -701,6 +701,12 @@ def _simulation_summary(metrics: dict) -> list[str]:
         found = collision_lines(sc, "")
         lines.append("self-contact " + ("none" if not found else "; ".join(found[:3])
                                          + (f" (+{len(found) - 3} more pairs)" if len(found) > 3 else "")))
+    pre = metrics.get("preflight")
+    if pre:
+        lines.append("pre-flight   passed (limits and self-collision, as pcpg run-nao checks them)" if pre["ok"] else
+                     f"pre-flight   {len(pre['problems'])} problem{'s' if len(pre['problems']) != 1 else ''}: "
+                     "pcpg run-nao would refuse this pattern at this speed and amplitude")
+        lines += [f"               {p}" for p in pre["problems"]]
     rtf = metrics.get("real_time_factor")
     lines.append(f"speed        simulated {metrics['duration_s']:.1f} s in {metrics['wall_time_s']:.1f} s"
                  + (f" (x{rtf:.1f} real time)" if rtf is not None else ""))
@@ -730,11 +736,15 @@ def cmd_simulate(args, console: Console) -> int:
     console.info(f"simulating {args.duration:g} s of {args.pattern} on NAO (scene: {args.scene}, "
                  f"speed x{args.speed:g}, amplitude x{args.amplitude:g}) ...")
     result = _simulate(pattern, args.duration, scene, args.speed, args.amplitude)
+    from .preflight import check as _preflight  # what pcpg run-nao would check, at this speed and amplitude
+
+    result.metrics["preflight"] = _preflight(pattern, args.speed, args.amplitude, drumsticks=scene == "drum").to_dict()
     with atomic_directory(out) as tmp:
         _save_simulation(result, tmp, gif_frames=60 if args.quick else 150)
         if not args.no_report:
             _report.write_report(tmp, pattern=pattern, simulation=result,
-                                 title=f"pcpg simulation of {Path(args.pattern).name}")
+                                 title=f"pcpg simulation of {Path(args.pattern).name}",
+                                 self_collision=result.metrics["preflight"]["self_collision"])
     for line in _simulation_summary(result.metrics):
         console.result(line)
     console.result(f"wrote {out}/" + ("" if args.no_report else f"  (report: {out / 'report.html'})"))
