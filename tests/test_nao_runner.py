@@ -163,10 +163,12 @@ def test_stream_run_is_safe_ramped_and_follows_the_control_file(robot, drum_file
     full = dev[(t > 1.5 * period) & (t < 4 * period)].max()
     late = np.nonzero(dev > 0.5 * full)[0][-1]
     assert dev[late:].max() <= full + 1e-9 and dev[-1] < 1e-3  # ramped out to the start pose
-    # the smaller amplitude took effect while running, with no jump: steps stay small
+    # the smaller amplitude took effect while running, with no jump: no command asks for more than
+    # NAO's velocity limits in the time since the previous one (at least one tick: arrival jitter)
     assert dev[(t > 8 * period) & (t < 10 * period)].max() < 0.6 * full
-    steps = np.max(np.abs(np.diff(np.array([c["args"][1] for c in sets]), axis=0)), axis=1)
-    assert steps.max() < 0.2
+    step = np.abs(np.diff(np.array([c["args"][1] for c in sets]), axis=0))
+    vmax = np.array([nao.joint(n).velocity for n in names])
+    assert np.max(step / np.maximum(np.diff(t), 1 / 50)[:, None] / vmax[None, :]) <= 1.0
     back = [c for c in calls if c["method"] == "angleInterpolation"][-1]
     assert back["t"] > sets[-1]["t"]
     final = _final_pose(robot, names)

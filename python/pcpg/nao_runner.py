@@ -480,6 +480,14 @@ def run(pattern, motion: _Motion, opts: RunOptions, info: Callable[[str], None] 
     summary = {"mode": opts.mode, "joints": names, "start_pose": start, "current_pose": current,
                "known_pose": known_pose}
     report, problems = _check(pattern, opts, hold, current if known_pose else None, start)
+    frames = None
+    if opts.mode == "timeline":  # the key frames themselves, ramps included, against the velocity limits
+        frames = timeline(pattern, opts.speed, opts.amplitude, opts.periods, opts.rate)
+        ratio = _frame_velocity_ratio(names, *frames)
+        report["timeline_velocity_ratio"] = ratio
+        if ratio > 1.0:
+            problems.append(f"velocity: the timeline's key frames need {ratio:.2f} times a joint's velocity limit")
+            report["problems"], report["ok"] = problems, False
     summary["preflight"] = report
     if problems:
         listing = "\n".join(f"  - {p}" for p in problems)
@@ -508,7 +516,7 @@ def run(pattern, motion: _Motion, opts: RunOptions, info: Callable[[str], None] 
             if stop.requested:  # Ctrl-C during the move: already at the start pose
                 stopped = stop.reason
             elif opts.mode == "timeline":
-                stopped = _run_timeline(pattern, motion, opts, names, start, stop, info)
+                stopped = _run_timeline(pattern, motion, opts, names, start, stop, info, frames)
             else:
                 stopped = _run_stream(pattern, motion, opts, names, start, stop, control, info)
         except ConnectionLost as exc:
@@ -541,8 +549,15 @@ def _after_lost(motion, exc, opts, names, start, info) -> str:
         return f"{text}; could not reconnect ({again}): {left}"
 
 
-def _run_timeline(pattern, motion, opts, names, start, stop, info):
-    t, q = timeline(pattern, opts.speed, opts.amplitude, opts.periods, opts.rate)
+def _frame_velocity_ratio(names, t, q) -> float:
+    """Largest key-frame-to-key-frame speed as a share of the joint's velocity limit."""
+    v = np.abs(np.diff(q, axis=0)) / np.diff(t)[:, None]
+    vmax = np.array([nao.joint(n).velocity for n in names])
+    return float(np.max(v / vmax[None, :])) if v.size else 0.0
+
+
+def _run_timeline(pattern, motion, opts, names, start, stop, info, frames):
+    t, q = frames
     total = float(t[-1])
     info(f"timeline: {opts.periods} periods, {total:.1f} s, {t.size} key frames per joint "
          f"(ramp in over the first period, out over the last) ...")
@@ -625,6 +640,7 @@ def _run_stream(pattern, motion, opts, names, start, stop, control, info):
          + " ...")
     t0 = motion.now()
     k = 0
+    steps = 1  # ticks the generator advances before the next command
     amp = 0.0  # the amplitude command (before the generator's filter)
     ramp_from = None  # (time, amplitude) when ramping down began
     reason = None
@@ -643,12 +659,12 @@ def _run_stream(pattern, motion, opts, names, start, stop, control, info):
                 ramp_from = (t, amp)
         period = 2 * math.pi / (w0 * max(control.speed, 1e-9))
         if ramp_from is None:
-            amp = min(control.amplitude, amp + control.amplitude * tick / period)  # ramp in over a period
+            amp = min(control.amplitude, amp + control.amplitude * steps * tick / period)  # ramp in over a period
         else:
             amp = max(0.0, ramp_from[1] * (1.0 - (t - ramp_from[0]) / period))
         gen.set_frequency_scale(control.speed)
         gen.set_amplitude_scale(amp)
-        for _ in range(sub):
+        for _ in range(sub * steps):
             gen.step()
         pos = np.asarray(gen.position, float)
         motion.call("setAngles", names, pos.tolist(), fraction)
@@ -656,7 +672,10 @@ def _run_stream(pattern, motion, opts, names, start, stop, control, info):
             break
         if ramp_from is not None and t - ramp_from[0] > 4 * period + 5.0:  # the filter never settled
             break
-        k += 1
+        # the next tick; when a call came back late, ticks are skipped (not sent in a burst) and
+        # the generator advances by the time that passed, so the rhythm keeps the wall clock
+        after = max(k + 1, int((motion.now() - t0) / tick) + 1)
+        steps, k = after - k, after
         motion.sleep_until(t0 + k * tick)
     # the last commands sit at the start pose (within 1 mrad): land on it exactly
     t_back = MIN_MOVE_TIME
