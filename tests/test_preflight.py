@@ -128,14 +128,17 @@ def test_pcpg_learn_prints_the_warning_for_the_builtin_drumming(tmp_path):
 
     rec = tmp_path / "d.kinect.txt"
     write_default_recording(rec, seed=0)
-    r = subprocess.run([sys.executable, "-m", "pcpg", "learn", str(rec), "-o", str(tmp_path / "p.json")],
-                       capture_output=True, text=True, timeout=300)
+    r = subprocess.run([sys.executable, "-m", "pcpg", "learn", str(rec), "-o", str(tmp_path / "p.json"),
+                        "--report", str(tmp_path / "report")], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     sweep = preflight.learned_pattern_sweep(__import__("pcpg").Pattern.load(tmp_path / "p.json"))
-    if sweep["any"]:
+    html = (tmp_path / "report" / "report.html").read_text()
+    assert "<h2>Self-collision</h2>" in html
+    if sweep["any"]:  # measured: it does, the sticks cross twice a cycle
         assert "self-collides" in r.stderr and "Stick" in r.stderr
+        assert "These pairs touch" in html and " - ".join(sweep["pairs"][0]["bodies"]) in html
     else:
-        assert "self-collides" not in r.stderr
+        assert "self-collides" not in r.stderr and "No pair touches" in html
 
 
 def test_pcpg_simulate_prints_and_saves_the_preflight_check(tmp_path):
