@@ -331,3 +331,45 @@ def test_options_out_of_range_are_refused_with_the_reason():
                          ({"move_fraction": 2}, "move fraction"), ({"speed": 1.2, "max_speed": 1.0}, "max_speed")):
         with pytest.raises(RobotError, match=text):
             RunOptions(**kwargs).validate()
+
+
+@needs_qi
+def test_keys_on_a_terminal_change_the_amplitude_and_stop_the_run(robot, drum_file):
+    import os
+    import pty
+
+    master, slave = pty.openpty()
+    try:
+        proc = subprocess.Popen([sys.executable, "-m", "pcpg", "run-nao", str(drum_file), "--url", robot.url,
+                                 "--mode", "stream", "--periods", "200", "--move-fraction", "0.5", "--keys"],
+                                stdin=slave, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        robot.wait_for("setAngles", 60)
+        os.write(master, b"[[[[]")  # amplitude 1 -> 0.6 -> 0.7; ']' beyond the maximum 1 is cut
+        time.sleep(1.0)
+        os.write(master, b"+")  # speed 1.1 is beyond the checked --max-speed (1): stays 1
+        time.sleep(0.5)
+        os.write(master, b"q")
+        out, err = proc.communicate(timeout=60)
+    finally:
+        os.close(master)
+        os.close(slave)
+    assert proc.returncode == 0, err
+    assert "keys: amplitude x0.6" in err and "keys: amplitude x0.7" in err
+    assert "keys: speed" not in err and "keys: stop" in err
+    assert "stopped by a key (q)" in out and "Traceback" not in err
+    pattern = make_pattern()
+    names = list(pattern.channel_names)
+    final = _final_pose(robot, names)
+    start = start_pose(pattern)
+    assert [final[n] for n in names] == pytest.approx([start[n] for n in names], abs=1e-6)
+    sets = robot.calls("setAngles")
+    assert len(sets) * 0.02 < 60  # stopped long before its 200 periods
+
+
+def test_keys_without_a_terminal_and_control_in_timeline_mode_are_refused_before_connecting(drum_file, tmp_path):
+    r = subprocess.run([sys.executable, "-m", "pcpg", "run-nao", str(drum_file), "--url", "tcp://127.0.0.1:9",
+                        "--mode", "stream", "--keys"], stdin=subprocess.DEVNULL, capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 1 and "--keys needs a terminal" in r.stderr and "connecting" not in r.stderr
+    r = run_nao(drum_file, "--url", "tcp://127.0.0.1:9", "--control", tmp_path / "c.json")
+    assert r.returncode == 1 and "apply to --mode stream" in r.stderr and "connecting" not in r.stderr

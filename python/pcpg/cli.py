@@ -764,7 +764,7 @@ def cmd_run_nao(args, console: Console) -> int:
         mode=args.mode, periods=args.periods, speed=args.speed, amplitude=args.amplitude,
         max_speed=args.max_speed, max_amplitude=args.max_amplitude, rate=args.rate,
         move_fraction=args.move_fraction, force=args.force, drumsticks=not args.no_sticks,
-        control=args.control, duration=args.duration)
+        control=args.control, duration=args.duration, keys=args.keys)
     def warn(message: str) -> None:  # the pre-flight problems show even with --quiet
         print(message, file=console.err, flush=True)
 
@@ -776,6 +776,9 @@ def cmd_run_nao(args, console: Console) -> int:
                        f"{summary['calls'][-1]['t'] + summary['calls'][-1].get('duration_s', 0.0):.1f} s "
                        f"({args.mode} mode); nothing was connected")
         return EXIT_OK
+    opts.validate()
+    if args.keys:
+        nao_runner.check_keys()
     console.info(f"connecting to {args.url} ...")
     motion = nao_runner.QiMotion(args.url)
     try:
@@ -786,7 +789,7 @@ def cmd_run_nao(args, console: Console) -> int:
                                              "calls": motion.calls})
     if summary["stopped"]:
         console.result(f"{summary['stopped']}: ramped down and returned to the start pose")
-        return 130
+        return 130 if summary["interrupted"] else EXIT_OK
     console.result(f"done: {args.mode} run of {args.pattern} on {args.url}, back at the start pose")
     return EXIT_OK
 
@@ -1010,6 +1013,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="fraction of max speed for the move to the start pose (default: 0.1)")
     p.add_argument("--control", metavar="FILE",
                    help='stream: a JSON file read while running: {"speed": 1.2, "amplitude": 0.8, "stop": true}')
+    p.add_argument("--keys", action="store_true",
+                   help="stream: keys on the terminal: + / - speed, ] / [ amplitude, q stop")
     p.add_argument("--no-sticks", action="store_true", help="no drumsticks in the hands (self-collision check)")
     p.add_argument("--force", action="store_true", help="run even when the pre-flight check finds problems")
     p.add_argument("--dry-run", metavar="PLAN.json", help="write the plan (every call with its time); connect nothing")

@@ -89,6 +89,7 @@ class RunOptions:
     drumsticks: bool = True
     control: str | None = None
     duration: float | None = None  # stream: seconds of rhythm instead of periods
+    keys: bool = False  # stream: single keys from the terminal (see KEYS)
 
     def validate(self) -> "RunOptions":
         if self.mode not in ("timeline", "stream"):
@@ -107,6 +108,8 @@ class RunOptions:
             raise RobotError(f"rate must be in [1, {MAX_RATE_HZ:g}] Hz, got {self.rate}")
         if not 0.0 < float(self.move_fraction) <= 1.0:
             raise RobotError(f"move fraction must be in (0, 1], got {self.move_fraction}")
+        if (self.keys or self.control) and self.mode != "stream":
+            raise RobotError("--keys and --control apply to --mode stream (a timeline is sent whole)")
         if self.duration is not None and not 0 < float(self.duration) <= MAX_DURATION:
             raise RobotError(f"duration must be in (0, {MAX_DURATION:g}] s, got {self.duration}")
         return self
@@ -382,6 +385,7 @@ class _Control:
         self.speed = opts.speed
         self.amplitude = opts.amplitude
         self.stop = False
+        self.stop_reason = ""
 
     def poll(self, now: float) -> None:
         if self.path is None or now < self._next:
@@ -424,6 +428,81 @@ class _Control:
                 setattr(self, key, v)
         if data.get("stop"):
             self.stop = True
+            self.stop_reason = "stopped by the control file"
+
+
+#: Keys of ``keys=True`` (stream mode, a terminal): what each does to the speed or amplitude.
+KEYS = {"+": ("speed", 1.1), "=": ("speed", 1.1), "-": ("speed", 1 / 1.1),
+        "]": ("amplitude", 0.1), "[": ("amplitude", -0.1)}
+
+
+def check_keys() -> None:
+    """Raise :class:`RobotError` unless stdin is a terminal (what ``keys=True`` reads)."""
+    import sys
+
+    try:
+        ok = os.isatty(sys.stdin.fileno())
+    except (AttributeError, OSError, ValueError):
+        ok = False
+    if not ok:
+        raise RobotError("--keys needs a terminal on stdin; use --control FILE instead")
+
+
+class _Keys:
+    """Single keys from a terminal while streaming: ``+``/``-`` speed x1.1 / /1.1, ``]``/``[``
+    amplitude +-0.1 (both bounded by the checked maxima), ``q`` ramps down and ends the run."""
+
+    def __init__(self, control: _Control, stream=None):
+        import sys
+
+        self.control = control
+        self.stream = sys.stdin if stream is None else stream
+        self._saved = None
+
+    def __enter__(self):
+        import termios
+        import tty
+
+        try:
+            self.fd = self.stream.fileno()
+            if not os.isatty(self.fd):
+                raise OSError("not a terminal")
+            self._saved = termios.tcgetattr(self.fd)
+            tty.setcbreak(self.fd)
+        except (OSError, ValueError, termios.error) as exc:
+            raise RobotError(f"--keys needs a terminal on stdin ({exc}); use --control FILE instead") from None
+        return self
+
+    def __exit__(self, *exc):
+        import termios
+
+        if self._saved is not None:
+            termios.tcsetattr(self.fd, termios.TCSADRAIN, self._saved)
+        return False
+
+    def poll(self) -> None:
+        import select
+
+        while select.select([self.fd], [], [], 0)[0]:
+            data = os.read(self.fd, 32).decode("utf-8", "replace")
+            if not data:
+                return
+            for key in data:
+                c = self.control
+                if key in ("q", "Q"):
+                    if not c.stop:
+                        c.info("keys: stop")
+                    c.stop = True
+                    c.stop_reason = "stopped by a key (q)"
+                elif key in KEYS:
+                    what, step = KEYS[key]
+                    bound = c.opts.max_speed if what == "speed" else c.opts.max_amplitude
+                    old = getattr(c, what)
+                    new = old * step if what == "speed" else max(0.0, round(old + step, 6))
+                    new = min(new, bound)
+                    if new != old:
+                        setattr(c, what, new)
+                        c.info(f"keys: {what} x{new:.3g}" + (" (the checked maximum)" if new == bound else ""))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -461,6 +540,8 @@ def run(pattern, motion: _Motion, opts: RunOptions, info: Callable[[str], None] 
     """
     opts.validate()
     warn = info if warn is None else warn  # the pre-flight problems and the --force warning
+    if opts.keys and not isinstance(motion, PlannedMotion):
+        check_keys()  # before anything moves
     if opts.mode == "timeline" and opts.periods * pattern.period / opts.speed > MAX_DURATION:
         raise RobotError(f"{opts.periods} periods at speed x{opts.speed:g} last "
                          f"{opts.periods * pattern.period / opts.speed:.0f} s; a timeline run lasts at most "
@@ -523,6 +604,7 @@ def run(pattern, motion: _Motion, opts: RunOptions, info: Callable[[str], None] 
             summary["calls"] = motion.calls
             raise ConnectionLost(_after_lost(motion, exc, opts, names, start, info)) from None
     summary["stopped"] = stopped
+    summary["interrupted"] = stop.requested  # Ctrl-C (not a stop from the control file or a key)
     summary["calls"] = motion.calls
     return summary
 
@@ -618,6 +700,14 @@ def _stream_fraction(pattern, opts) -> float:
 
 
 def _run_stream(pattern, motion, opts, names, start, stop, control, info):
+    if opts.keys and not isinstance(motion, PlannedMotion):
+        info("keys: + / - speed, ] / [ amplitude, q stop")
+        with _Keys(control) as keys:
+            return _stream_loop(pattern, motion, opts, names, start, stop, control, info, keys)
+    return _stream_loop(pattern, motion, opts, names, start, stop, control, info, None)
+
+
+def _stream_loop(pattern, motion, opts, names, start, stop, control, info, keys):
     from .pattern import PatternGenerator
 
     tick = 1.0 / opts.rate
@@ -648,9 +738,11 @@ def _run_stream(pattern, motion, opts, names, start, stop, control, info):
         now = motion.now()
         t = now - t0
         control.poll(now)
+        if keys is not None:
+            keys.poll()
         if ramp_from is None:
             if control.stop:
-                reason = "stopped by the control file"
+                reason = control.stop_reason
             elif stop.requested:
                 reason = stop.reason
             elif t >= rhythm:
