@@ -11,7 +11,8 @@ Two modes:
     The C++ :class:`pcpg.PatternGenerator` is stepped at ``rate`` (50 Hz: ALMotion's cycle) and
     each command is sent with ``ALMotion.setAngles``. Speed and amplitude can change while it
     runs through a small JSON control file (``{"speed": 1.2, "amplitude": 0.8, "stop": true}``,
-    read whenever it changes); the generator keeps the phase across changes and filters them.
+    read whenever it changes) or single keys on the terminal (``keys``, see :data:`KEYS`); the
+    generator keeps the phase across changes and filters them.
 
 Safety, in both modes, in this order: the pre-flight check (:mod:`pcpg.preflight`, at the
 largest speed and amplitude the run may reach) refuses the run unless ``force``; the straight
@@ -38,7 +39,7 @@ import os
 import signal
 import threading
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
@@ -801,8 +802,3 @@ def write_json(path, data: dict) -> Path:
     from . import _files
 
     return _files.write_text(Path(path), json.dumps(data, indent=1) + "\n")
-
-
-def default_url() -> str | None:
-    """``$NAO_URL`` or None."""
-    return os.environ.get("NAO_URL") or None
