@@ -102,6 +102,13 @@ def _deviation(pattern, names, angles):
     return np.max(np.abs(np.asarray(angles) - np.array([start[n] for n in names])[None, :]), axis=1)
 
 
+def _names_of(names):
+    """The joints a getAngles call named (chains expanded as ALMotion does)."""
+    from fake_almotion import _names
+
+    return _names(names, "getAngles")
+
+
 def _final_pose(robot, names):
     import qi
 
@@ -193,16 +200,36 @@ def test_ctrl_c_ramps_down_and_returns_to_the_start_pose(robot, drum_file, mode)
     names = list(pattern.channel_names)
     if mode == "stream":
         after = [c for c in calls if c["method"] == "setAngles" and c["t"] > t_int]
+        before = [c for c in calls if c["method"] == "setAngles" and t_int - pattern.period <= c["t"] <= t_int]
+        # in the rhythm before the stop (over its last period), down to the start pose after it,
+        # and the first command after the stop continues from the last one before it
+        assert max(_deviation(pattern, names, [c["args"][1] for c in before])) > 0.05
         dev = _deviation(pattern, names, [c["args"][1] for c in after])
-        assert dev[0] > 0.05 and dev[-1] < 1e-3  # from the rhythm down to the start pose
+        assert dev[-1] < 1e-3
+        from pcpg import nao
+
+        vmax = np.array([nao.joint(n).velocity for n in names])
+        step = np.abs(np.array(after[0]["args"][1]) - np.array(before[-1]["args"][1]))
+        assert np.all(step <= vmax * (after[0]["t"] - before[-1]["t"]) + 1e-9)
         assert len(after) * 0.02 < 3 * pattern.period + 5  # ramped down, not the 200 periods
     else:
         kill = [c for c in calls if c["method"] == "killTasksUsingResources"]
         assert len(kill) == 1 and kill[0]["t"] > t_int
         down = [c for c in calls if c["method"] == "angleInterpolation"][-1]
         assert down["t"] >= kill[0]["t"]
-        dev = _deviation(pattern, names, np.array(down["args"][1]).T)
-        assert dev[0] > 0.05 and dev[-1] < 1e-9 and down["max_velocity_ratio"] <= 1.0
+        frames = np.array(down["args"][1]).T  # (key frames, joints)
+        dev = _deviation(pattern, names, frames)
+        assert dev[-1] < 1e-9 and down["max_velocity_ratio"] <= 1.0
+        # It starts where the robot was when stopped (read after the kill), wherever in the cycle
+        # that was: the first key frame is within what each joint can move by its time.
+        read = [c for c in calls if c["method"] == "getAngles" and c["t"] >= kill[0]["t"]]
+        assert read, "the pose at the stop was not read"
+        where = dict(zip(_names_of(read[-1]["args"][0]), read[-1]["result"]))
+        first_time = down["args"][2][0][0]
+        from pcpg import nao
+
+        vmax = np.array([nao.joint(n).velocity for n in names])
+        assert np.all(np.abs(frames[0] - np.array([where[n] for n in names])) <= vmax * first_time + 1e-9)
     final = _final_pose(robot, names)
     start = start_pose(pattern)
     assert [final[n] for n in names] == pytest.approx([start[n] for n in names], abs=1e-6)
