@@ -256,7 +256,8 @@ def run_recordings(demos: Path, quick):
                            convergence_s=conv, wall_time=r.wall_time, oscillators=osc, components=comps)
             rows.append(row)
             print(f"  {path.name:44s} {m:7s} " + (f"failed: {row['failed'][:60]}" if row["failed"] else
-                  f"{row['f_hz']:.3f} Hz  playback {row['playback_error']:.3f}  {row['wall_time']:.2f} s"), flush=True)
+                  f"{row['f_hz']:.3f} Hz  playback {_f(row['playback_error'], '{:.3f}')}  {row['wall_time']:.2f} s"),
+                  flush=True)
     return rows, True
 
 
