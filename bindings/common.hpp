@@ -17,9 +17,25 @@ namespace py = pybind11;
 using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
 /// Raises ValueError("what: message") for a non-Ok Result.
+/// pcpg._core.CoreError (a ValueError), created once by the module (core.cpp); intentionally
+/// never released, so that it outlives every use at interpreter exit.
+inline PyObject*& core_error_type() {
+  static PyObject* type = nullptr;
+  return type;
+}
+
+/// Raises CoreError for a failed Result: str() is "what: message"; the attributes `result` (the
+/// Result), `operation` (what) and `detail` (the message alone) carry it to Python without
+/// parsing the text.
 inline void check(pcpg::Result r, const std::string& what, const std::string& message = {}) {
   if (pcpg::ok(r)) return;
-  throw py::value_error(what + ": " + (message.empty() ? pcpg::to_string(r) : message));
+  const std::string detail = message.empty() ? pcpg::to_string(r) : message;
+  py::object error = py::reinterpret_borrow<py::object>(core_error_type())(what + ": " + detail);
+  error.attr("result") = py::cast(r);
+  error.attr("operation") = what;
+  error.attr("detail") = detail;
+  PyErr_SetObject(core_error_type(), error.ptr());
+  throw py::error_already_set();
 }
 
 /// A view of times (T,) and values (T, C) (C-ordered), which must outlive it.

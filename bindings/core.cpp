@@ -43,6 +43,11 @@ py::tuple components_array(const pcpg::Channel& ch) {
 PYBIND11_MODULE(_core, m) {
   m.doc() = "C++ core of pcpg (oscillator pools, patterns, real-time generator)";
   m.attr("PATTERN_FORMAT_VERSION") = pcpg::Pattern::kFormatVersion;
+  pcpg_bindings::core_error_type() = PyErr_NewExceptionWithDoc(
+      "pcpg._core.CoreError",
+      "A call into the core failed: result (a Result), operation, and detail (the core's message).",
+      PyExc_ValueError, nullptr);
+  m.attr("CoreError") = py::handle(pcpg_bindings::core_error_type());
 
   py::enum_<pcpg::Result>(m, "Result")
       .value("OK", pcpg::Result::Ok)
@@ -233,7 +238,6 @@ PYBIND11_MODULE(_core, m) {
         std::shared_ptr<const pcpg::Pattern> out;
         std::string message;
         const pcpg::Result r = pcpg::load_pattern(path, &out, &message);
-        if (r == pcpg::Result::VersionError) throw py::value_error("version error: " + message);
         check(r, "load", message);
         return std::const_pointer_cast<pcpg::Pattern>(out);
       }, "path"_a);

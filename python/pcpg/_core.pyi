@@ -9,7 +9,12 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['AdaptiveFourier', 'History', 'Integrator', 'Learner', 'LearningGains', 'PATTERN_FORMAT_VERSION', 'Pattern', 'PatternGenerator', 'PeriodEstimate', 'PeriodOptions', 'Result', 'RslOptions', 'RslOutcome', 'RslRound', 'StopReason', 'compute_normalization', 'estimate_period', 'learn_rsl', 'make_afs_pattern', 'make_pattern']
+__all__: list[str] = ['AdaptiveFourier', 'CoreError', 'History', 'Integrator', 'Learner', 'LearningGains', 'PATTERN_FORMAT_VERSION', 'Pattern', 'PatternGenerator', 'PeriodEstimate', 'PeriodOptions', 'Result', 'RslOptions', 'RslOutcome', 'RslRound', 'StopReason', 'compute_normalization', 'estimate_period', 'learn_rsl', 'make_afs_pattern', 'make_pattern']
+class CoreError(ValueError):
+    """A call into the core failed: result (a Result), operation, and detail (the core's message)."""
+    result: Result
+    operation: str
+    detail: str
 class Result:
     """
     Members:

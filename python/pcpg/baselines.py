@@ -163,8 +163,8 @@ def learn_afs(t, x, names, mean, scale, ref, options, initial_frequencies, learn
         try:
             h = afs.integrate(t, x, float(duration), dt, record, start, length if length < full else 0.0,
                               report if progress else None, min(duration, max(1.0, duration / 100)), offset)
-        except ValueError as exc:
-            raise LearningError(str(exc).removeprefix("integrate: ")) from None
+        except _core.CoreError as exc:
+            raise LearningError(exc.detail) from None
         histories.append(h)
         return h
 

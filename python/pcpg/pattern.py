@@ -96,9 +96,8 @@ class Pattern:
         check_input_file(path, "pattern", max_bytes=MAX_PATTERN_BYTES, error=PatternFileError)
         try:
             return cls(_core.Pattern.load(path))
-        except ValueError as exc:
-            message = str(exc).removeprefix("load: ").removeprefix("version error: ")
-            raise PatternFileError(_version_message(message, path)) from None
+        except _core.CoreError as exc:
+            raise PatternFileError(_version_message(exc.detail, path)) from None
 
     @classmethod
     def from_json(cls, text: str) -> "Pattern":
