@@ -293,3 +293,44 @@ def test_an_asymmetric_pattern_gets_a_turned_pad_that_both_sticks_strike_alike()
         assert d[side]["expected_hits"] >= 3
         assert d[side]["missed"] == 0 and d[side]["extra"] == 0, d[side]
     assert r.metrics["rms_error_deg_worst"] < 2.0
+
+
+def test_the_gif_shows_every_recorded_frame_in_real_time_and_a_hit_in_orange(drum_pattern, tmp_path):
+    from PIL import Image
+
+    from pcpg.sim import render
+
+    r = simulate(drum_pattern, 2.0, scene="drum")  # frames recorded at 25 frames/s
+    n = len(r.frame_times)
+    assert n == 50
+    path = render.animate(r, tmp_path / "all.gif")
+    with Image.open(path) as gif:
+        assert gif.n_frames == n  # every frame, none skipped
+        assert gif.info["duration"] == 40  # 25 frames/s: real time
+        hit = int(np.nonzero(r.frame_contacts[:, :2].any(axis=1))[0][0])
+        gif.seek(hit)
+        rgb = np.asarray(gif.convert("RGB"), dtype=int)
+    orange = (np.abs(rgb - np.array([0xFF, 0x7F, 0x0E])).sum(axis=2) < 40).sum()
+    assert orange > 20  # the tip on the pad keeps its colour through the GIF's palette
+    window = render.animate(r, tmp_path / "window.gif", max_frames=20)
+    with Image.open(window) as gif:
+        assert gif.n_frames == 20 and gif.info["duration"] == 40  # the last 20 frames, not a subsample
+        gif.seek(19)
+        last = np.asarray(gif.convert("L"), dtype=float)
+    with Image.open(path) as gif:
+        gif.seek(n - 1)
+        assert np.abs(np.asarray(gif.convert("L"), dtype=float) - last).mean() < 1.0  # the same last frame
+
+
+def test_torque_plot_has_labelled_axes_with_units(drum_pattern, tmp_path, monkeypatch):
+    from pcpg.sim import render
+
+    r = simulate(drum_pattern, 0.5)
+    saved = []
+    monkeypatch.setattr(render, "_save_figure", lambda fig, path: saved.append(fig))
+    render.plot_torques(r, tmp_path / "torques.png")
+    axes = [a for a in saved[0].axes if a.get_visible()]
+    assert len(axes) == 10
+    assert all(a.get_ylabel() == "torque (N m)" for a in axes)
+    assert {a.get_xlabel() for a in axes[-2:]} | {a.get_xlabel() for a in axes} >= {"simulated time (s)"}
+    assert all("N m" in a.get_title() for a in axes)

@@ -694,7 +694,7 @@ def _simulation_summary(metrics: dict) -> list[str]:
     return lines
 
 
-def _save_simulation(result, directory: Path, gif_frames: int = 150) -> dict:
+def _save_simulation(result, directory: Path, gif_frames: int = 250) -> dict:
     from .sim import render
 
     paths = result.save(directory, gif=False, stills=3, plots=True)
@@ -718,7 +718,7 @@ def cmd_simulate(args, console: Console) -> int:
                  f"speed x{args.speed:g}, amplitude x{args.amplitude:g}) ...")
     result = _simulate(pattern, args.duration, scene, args.speed, args.amplitude)
     with atomic_directory(out) as tmp:
-        _save_simulation(result, tmp, gif_frames=60 if args.quick else 150)
+        _save_simulation(result, tmp, gif_frames=60 if args.quick else 250)
         if not args.no_report:
             _report.write_report(tmp, pattern=pattern, simulation=result,
                                  title=f"pcpg simulation of {Path(args.pattern).name}")
@@ -784,7 +784,7 @@ def cmd_demo(args, console: Console) -> int:
             console.info("      " + line)
         t = time.perf_counter()
         console.info("      saving the simulation (metrics, plots, GIF) ...")
-        _save_simulation(sim, tmp / "simulation", gif_frames=60 if args.quick else 120)
+        _save_simulation(sim, tmp / "simulation", gif_frames=100 if args.quick else 250)
         timings["saving the simulation"] = time.perf_counter() - t
         console.info("      drawing the report ...")
         t = time.perf_counter()

@@ -37,11 +37,19 @@ def _figure(width, height, dpi=100):
     return fig
 
 
+def _arm_panels(fig):
+    """Ten panels (left arm in the left column, right in the right) with a fixed layout: the
+    layout engine (``tight_layout``) measured every tick label and cost more than the drawing."""
+    axes = fig.subplots(5, 2, sharex=True)
+    fig.subplots_adjust(left=0.07, right=0.985, bottom=0.05, top=0.93, hspace=0.42, wspace=0.16)
+    return axes
+
+
 def plot_tracking(result, path):
     """Desired versus actual angle (deg) of every arm joint; saturated steps marked."""
     names = result.joint_names
     fig = _figure(11, 12)
-    axes = fig.subplots(5, 2, sharex=True)
+    axes = _arm_panels(fig)
     t = result.time
     for j, name in enumerate(names):
         ax = axes[j % 5, j // 5]
@@ -53,14 +61,13 @@ def plot_tracking(result, path):
             ax.plot(t[sat], np.degrees(result.actual[sat, j]), ".", ms=2, color="orange",
                     label="torque saturated")
         rms = result.metrics["rms_error_deg"][name]
-        ax.set_title(f"{name}  (RMS error {rms:.2f} deg)", fontsize=9)
-        ax.set_ylabel("deg", fontsize=8)
+        ax.set_title(f"{name}  (RMS error {rms:.2f} deg)", fontsize=9, y=1.0)  # y: no auto-placement
+        ax.set_ylabel("angle (deg)", fontsize=8)
         ax.tick_params(labelsize=7)
     for ax in axes[-1]:
-        ax.set_xlabel("time (s)", fontsize=8)
+        ax.set_xlabel("simulated time (s)", fontsize=8)
     axes[0, 0].legend(fontsize=7, loc="upper right")
     fig.suptitle(f"NAO arms: desired vs actual at speed x{result.metrics['speed']:g}", fontsize=11)
-    fig.tight_layout()
     _save_figure(fig, path)
     return Path(path)
 
@@ -69,19 +76,22 @@ def plot_torques(result, path):
     """Applied torque (N m) of every joint with NAO's effort limits."""
     names = result.joint_names
     fig = _figure(11, 12)
-    axes = fig.subplots(5, 2, sharex=True)
+    axes = _arm_panels(fig)
     for j, name in enumerate(names):
         ax = axes[j % 5, j // 5]
         e = nao.joint(name).effort
-        ax.plot(result.time, result.torque[:, j], lw=0.8, color=_LEFT_COLOR if j < 5 else _RIGHT_COLOR)
-        ax.axhline(e, color="k", lw=0.6, ls=":")
+        ax.plot(result.time, result.torque[:, j], lw=0.8, color=_LEFT_COLOR if j < 5 else _RIGHT_COLOR,
+                label="applied torque")
+        ax.axhline(e, color="k", lw=0.6, ls=":", label="effort limit (+/-)")
         ax.axhline(-e, color="k", lw=0.6, ls=":")
         share = 100 * result.metrics["saturation_share"][name]
-        ax.set_title(f"{name}  (saturated {share:.1f} % of the time)", fontsize=9)
+        ax.set_title(f"{name}  (limit {e:.2f} N m, saturated {share:.1f} % of the time)", fontsize=9, y=1.0)
+        ax.set_ylabel("torque (N m)", fontsize=8)
         ax.tick_params(labelsize=7)
     for ax in axes[-1]:
-        ax.set_xlabel("time (s)", fontsize=8)
-    fig.tight_layout()
+        ax.set_xlabel("simulated time (s)", fontsize=8)
+    axes[0, 0].legend(fontsize=7, loc="upper right")
+    fig.suptitle(f"NAO arms: applied joint torques at speed x{result.metrics['speed']:g}", fontsize=11)
     _save_figure(fig, path)
     return Path(path)
 
@@ -180,11 +190,54 @@ def _update(result, lines, text, f):
 
 def draw_frame(result, index, path):
     """One still (front and side view) of recorded frame ``index``."""
-    fig = _figure(9, 4.8)
-    lines, text = _setup_axes(fig, result)
-    _update(result, lines, text, index)
-    _save_figure(fig, path)
-    return Path(path)
+    return _stills_at(result, [index], [path])[0]
+
+
+class _FrameCanvas:
+    """The front and side views on one Agg canvas: the still parts (axes, torso, pad) are drawn
+    once; :meth:`image` redraws only the arms and sticks (matplotlib's blitting) and writes the
+    time with Pillow (laying out a matplotlib text cost more than drawing the arms)."""
+
+    def __init__(self, result, dpi):
+        from matplotlib import font_manager
+        from PIL import ImageFont
+
+        self.result = result
+        self.fig = _figure(9, 4.8, dpi=dpi)
+        self.lines, self.text = _setup_axes(self.fig, result)
+        self.moving = [a for group in self.lines.values() for a in group]
+        for artist in self.moving + [self.text]:
+            artist.set_animated(True)  # left out of the background
+        self.canvas = self.fig.canvas
+        self.canvas.draw()
+        self.background = self.canvas.copy_from_bbox(self.fig.bbox)
+        self.size = self.canvas.get_width_height()
+        path = font_manager.findfont(font_manager.FontProperties(size=self.text.get_fontsize()))
+        self.font = ImageFont.truetype(path, max(1, int(round(self.text.get_fontsize() * dpi / 72.0))))
+        x, y = self.text.get_position()  # figure fraction, centred on its baseline
+        self.text_xy = (x * self.size[0], (1.0 - y) * self.size[1])
+
+    def image(self, f):
+        from PIL import Image, ImageDraw
+
+        _update(self.result, self.lines, self.text, f)
+        self.canvas.restore_region(self.background)
+        for artist in self.moving:
+            self.fig.draw_artist(artist)
+        img = Image.frombuffer("RGBA", self.size, bytes(self.canvas.buffer_rgba()), "raw", "RGBA", 0, 1).convert("RGB")
+        ImageDraw.Draw(img).text(self.text_xy, self.text.get_text(), fill=(0, 0, 0), font=self.font, anchor="ms")
+        return img
+
+
+def _stills_at(result, indices, paths, dpi=100):
+    """Stills of the recorded frames ``indices`` into ``paths`` (PNG), drawn on one canvas."""
+    from .._files import atomic_path
+
+    frames = _FrameCanvas(result, dpi)
+    for index, path in zip(indices, paths):
+        with atomic_path(path) as tmp:
+            frames.image(int(index)).save(tmp, format="PNG")
+    return [Path(p) for p in paths]
 
 
 def stills(result, directory, count=3):
@@ -193,26 +246,45 @@ def stills(result, directory, count=3):
     if n == 0:
         return []
     idx = np.unique(np.linspace(0, n - 1, count + 2)[1:-1].round().astype(int)) if n > 2 else np.arange(n)
-    return [draw_frame(result, int(i), Path(directory) / f"still_{k}.png") for k, i in enumerate(idx)]
+    return _stills_at(result, idx, [Path(directory) / f"still_{k}.png" for k in range(len(idx))])
 
 
-def animate(result, path, fps=None, max_frames=150, dpi=72):
-    """Animated GIF (front and side views) of the recorded frames, written with PillowWriter."""
-    from matplotlib.animation import PillowWriter
+#: Frame rate of :func:`animate` (frames/s): the simulation records its frames at this rate, and
+#: the GIF shows each of them, in real time (a subsampled 1.8 Hz beat would look stroboscopic).
+GIF_FPS = 25.0
 
-    n = len(result.frame_times)
-    step = max(1, int(np.ceil(n / max_frames)))
-    frames = range(0, n, step)
-    if fps is None:
-        dtf = np.median(np.diff(result.frame_times)) * step if n > 1 else 0.04
-        fps = max(1, int(round(1.0 / dtf)))
-    fig = _figure(9, 4.8, dpi=dpi)
-    lines, text = _setup_axes(fig, result)
-    writer = PillowWriter(fps=fps)
+
+def animate(result, path, fps=None, max_frames=250, dpi=72):
+    """Animated GIF (front and side views) of the recorded frames, in real time.
+
+    Every recorded frame is shown (the simulation records them at 25 frames/s) for as long as it
+    lasts (``fps``: default the recording's rate); a run of more than ``max_frames`` frames is
+    shown over its last ``max_frames`` (a window of the run, not a subsample, so the motion stays
+    smooth). The still parts are drawn once (:class:`_FrameCanvas`), and Pillow writes the GIF
+    with one palette for every frame.
+    """
+    from PIL import Image
+
     from .._files import atomic_path
 
-    with atomic_path(path) as tmp, writer.saving(fig, str(tmp), dpi):
-        for f in frames:
-            _update(result, lines, text, f)
-            writer.grab_frame()
+    n = len(result.frame_times)
+    if n == 0:
+        raise ValueError("the simulation recorded no frame to animate")
+    first = max(0, n - int(max_frames))
+    if fps is None:
+        fps = 1.0 / float(np.median(np.diff(result.frame_times))) if n > 1 else GIF_FPS
+    canvas = _FrameCanvas(result, dpi)
+    images = [canvas.image(f) for f in range(first, n)]
+    # one palette for all frames, from a few of them (a hit's orange tip included when there is one)
+    pick = {0, len(images) // 2, len(images) - 1}
+    if result.frame_contacts.size:
+        hit = np.nonzero(result.frame_contacts[first:, :2].any(axis=1))[0]
+        pick.update(int(h) for h in hit[:1])
+    sample = [np.asarray(images[i]) for i in sorted(pick)]
+    palette = Image.fromarray(np.concatenate(sample, axis=0)).quantize(
+        colors=255, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE)
+    frames = [im.quantize(palette=palette, dither=Image.Dither.NONE) for im in images]
+    duration_ms = int(round(1000.0 / fps))
+    with atomic_path(path) as tmp:
+        frames[0].save(tmp, format="GIF", save_all=True, append_images=frames[1:], duration=duration_ms, loop=0)
     return Path(path)
