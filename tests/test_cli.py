@@ -111,11 +111,13 @@ def test_learn_writes_a_pattern_and_the_rounds_table(learned, recording):
     true_hz = recording[1]["frequency_hz"]
     assert abs(p.frequency_hz - true_hz) / true_hz < 0.02
     lines = r.stdout.splitlines()
-    assert lines[0].split()[:2] == ["round", "oscillators"]
+    assert lines[0].split()[:2] in (["round", "oscillators"], ["#", "osc."])  # short headers when narrow
     assert "fundamental" in lines[0] and "error" in lines[0] and "decision" in lines[0]
     rounds = p.provenance["rounds"]
-    # one row a round (long decisions continue on indented lines, blank under the round column)
-    assert sum(1 for ln in lines if ln[:5].strip()[:1].isdigit()) == len(rounds)
+    # one line a round, one after the other, each within the width (100 columns off a terminal)
+    assert all(ln[:5].strip()[:1].isdigit() for ln in lines[1:1 + len(rounds)])
+    assert not lines[1 + len(rounds)][:5].strip()[:1].isdigit()
+    assert all(len(ln) < 100 for ln in lines[:1 + len(rounds)])
     assert f"{true_hz:.2f}" in r.stdout or f"{p.frequency_hz:.3f} Hz" in r.stdout
     assert f"wrote {out}" in r.stdout
     assert not [n for n in _listing(out.parent) if n.startswith(".")], "temporary files left behind"
@@ -423,18 +425,63 @@ def test_rounds_table_marks_the_kept_round():
     assert "stop: error under tolerance" in lines[2]
 
 
-def test_rounds_table_wraps_long_decisions_under_their_column():
+def test_rounds_table_full_wraps_long_decisions_under_their_column():
     from pcpg.cli import rounds_table
 
     decision = ("next round: fundamental moved to 1.82 Hz; error 0.0763 above tolerance; 9 oscillator(s) "
                 "suggested where the residual holds energy; loop spliced at a whole number of periods")
     rounds = [{"round": 0, "oscillators": [8], "frequencies": [[1, 2]], "fundamental": 2 * np.pi, "error": 0.3,
                "decision": decision}]
-    lines = rounds_table(rounds, width=100).splitlines()
+    lines = rounds_table(rounds, width=100, full=True).splitlines()
     column = lines[0].index("decision")
-    assert len(lines) > 2 and all(len(ln) <= 100 for ln in lines)
-    assert all(ln[:column].strip() == "" for ln in lines[2:])
-    assert " ".join(ln[column:] for ln in lines[1:]) == decision
+    body = [ln for ln in lines[1:] if ln[:column].strip() == "" or ln.lstrip().startswith("0 ")]
+    assert len(body) > 1 and all(len(ln) <= 100 for ln in lines)
+    assert " ".join(ln[column:] for ln in body) == decision
+
+
+LONG_DECISIONS = [
+    "next round: first estimate of the fundamental 1.817 Hz; error 0.0963 above tolerance; 9 oscillator(s) "
+    "suggested where the residual holds energy; 4 oscillator(s) restarted at their harmonic of the fundamental; "
+    "the beat is steady (phase within 0.12 rad of it): back to the demonstration itself; loop spliced at a whole "
+    "number of periods",
+    "next round: error 0.0796 above tolerance; 9 oscillator(s) suggested where the residual holds energy; 4 "
+    "oscillator(s) restarted at their harmonic of the fundamental; loop spliced at a whole number of periods",
+    "stop: round budget spent (6 rounds)",
+]
+
+
+@pytest.mark.parametrize("width", [60, 80, 100, 160])
+def test_rounds_table_gives_each_round_one_line_that_fits_and_the_legend_once(width):
+    from pcpg.cli import rounds_table
+
+    rounds = [{"round": k, "oscillators": [5, 5, 4, 4, 3, 3, 2, 1], "frequencies": [[1, 2, 3]] * 8,
+               "fundamental": 11.4177, "error": 0.08, "loop_error": 0.019, "decision": d, "best": k == 1}
+              for k, d in enumerate(LONG_DECISIONS)]
+    lines = rounds_table(rounds, width=width).splitlines()
+    assert all(len(ln) < width for ln in lines), width  # the terminal's last column is left free
+    rows = [ln for ln in lines[1:] if ln.lstrip()[:1].isdigit()]
+    assert [r.split()[0] for r in rows] == ["0", "1*", "2"]  # one line per round
+    assert lines.index(rows[-1]) == 3  # no continuation lines between the rounds
+    legend = " ".join(lines[4:])
+    assert legend.count("the round whose pattern is kept") == 1 and "+N suggested" in legend
+    if width >= 160:  # room enough: the short forms whole
+        assert rows[1].endswith("next: above tol., +9 suggested, 4 retuned, spliced")
+        assert rows[2].endswith("stop: budget of 6 rounds spent")
+    else:
+        assert any(r.endswith("...") for r in rows)
+
+
+def test_short_decisions_keep_every_number():
+    from pcpg.cli import short_decision
+
+    text = short_decision(LONG_DECISIONS[0])
+    assert text == "next: estimate 1.817 Hz, above tol., +9 suggested, 4 retuned, steady beat, spliced"
+    assert short_decision("stop: error 0.041 <= tolerance with a stable fundamental") == \
+        "stop: within tol., stable"
+    drift = short_decision("next round: tempo drifts (phase up to 0.71 rad off a steady beat): demonstration "
+                           "resampled to its mean tempo; loop spliced at a whole number of periods")
+    assert drift == "next: tempo drift 0.71 rad: resampled, spliced"
+    assert short_decision("something new") == "something new"  # an unknown decision passes unchanged
 
 
 def test_console_script_is_declared_and_installed():

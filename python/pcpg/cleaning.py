@@ -37,6 +37,9 @@ MAX_SAMPLES = 2_000_000
 
 __all__ = [
     "CleaningReport",
+    "time_used",
+    "summary_lines",
+    "limits_text",
     "uniform_grid",
     "fill_gaps",
     "longest_run",
@@ -69,6 +72,11 @@ class CleaningReport:
         Grid samples removed because of long gaps.
     dropped_input_frames : int
         Input frames removed because the timestamps pause (jump by more than ``max_gap``).
+    recorded_s : float
+        Time span of the file (s), from its first to its last frame.
+    paused_s : float
+        Seconds of the file removed with the frames before or after a pause of the timestamps
+        (the longest stretch between pauses is kept).
     lowpass_hz : float or None
         Cut-off of the zero-phase low-pass, None when not applied.
     clipped : dict
@@ -98,6 +106,8 @@ class CleaningReport:
     dropped: int = 0
     dropped_gaps: int = 0
     dropped_input_frames: int = 0
+    recorded_s: float = 0.0
+    paused_s: float = 0.0
     lowpass_hz: float | None = None
     clipped: dict = field(default_factory=dict)
     max_excess_deg: dict = field(default_factory=dict)
@@ -116,6 +126,90 @@ class CleaningReport:
         d["filled_total"] = self.filled_total
         d["segment"] = tuple(float(v) for v in self.segment)
         return d
+
+
+def _num(value, default=0.0) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        return default
+    return v if np.isfinite(v) else default
+
+
+def time_used(cleaning) -> dict:
+    """Where the seconds of a recording went, from a :attr:`Demonstration.cleaning` record:
+    ``used_s`` (the kept part), ``recorded_s`` (the file, None when the record predates it),
+    ``paused_s`` (dropped at a pause of the timestamps), ``gaps_s`` (cut at long tracking gaps),
+    ``trimmed_start_s`` and ``trimmed_end_s`` (the rhythmic-segment trimming) and ``reason`` (the
+    trimming's)."""
+    c = cleaning or {}
+    seg = c.get("segment") or (0.0, 0.0)
+    rhythm = c.get("rhythm") or {}
+    rate = _num(c.get("sample_rate"))
+    recorded = _num(c.get("recorded_s"), None)
+    return {
+        "used_s": _num(seg[1]) - _num(seg[0]) if len(seg) == 2 else 0.0,
+        "recorded_s": recorded if recorded else None,
+        "paused_s": _num(c.get("paused_s")),
+        "gaps_s": _num(c.get("dropped_gaps")) / rate if rate > 0 else 0.0,
+        "trimmed_start_s": _num(rhythm.get("trimmed_start_s")),
+        "trimmed_end_s": _num(rhythm.get("trimmed_end_s")),
+        "reason": str(rhythm.get("reason") or ""),
+    }
+
+
+def limits_text(cleaning, joint_names=None) -> str:
+    """``LShoulderRoll 12 % of frames (max 18° past), RElbowRoll 3 % (max 5° past)`` or ``none``:
+    the joints saturated at NAO's limits, how often and by how much."""
+    share = cleaning.get("at_limit") or {}
+    excess = cleaning.get("max_excess_deg") or {}
+    names = [n for n in (joint_names if joint_names is not None else share) if _num(share.get(n)) > 0.0]
+    names.sort(key=lambda n: -_num(share[n]))
+    if not names:
+        return "none"
+    parts = []
+    for i, n in enumerate(names):
+        pct = 100.0 * _num(share[n])
+        pct_text = f"{pct:.0f} %" if pct >= 1.0 else "<1 %"
+        past = _num(excess.get(n))
+        parts.append(f"{n} {pct_text}{' of frames' if i == 0 else ''} (max {past:.{0 if past >= 1.0 else 1}f}\u00b0 past)")
+    return ", ".join(parts)
+
+
+def summary_lines(cleaning, joint_names=None) -> list[str]:
+    """What the cleaning cut, filled and clipped, one line each (what ``pcpg learn`` prints and
+    the report's table tells): the time used of the time recorded and why the rest went, the
+    samples filled across short gaps, and (for angle tables, which are not retargeted; the
+    retargeting line of :func:`pcpg.retarget.retargeting_line` tells it for positions) the
+    joints clipped at NAO's limits."""
+    c = cleaning or {}
+    u = time_used(c)
+    text = f"time: {u['used_s']:.1f} s used"
+    if u["recorded_s"] is not None:
+        text += f" of {u['recorded_s']:.1f} s recorded"
+    why = []
+    if u["paused_s"] > 0:
+        why.append(f"{u['paused_s']:.1f} s dropped at a pause of the timestamps (the longest stretch between "
+                   "pauses is kept)")
+    if u["gaps_s"] > 0:
+        why.append(f"{u['gaps_s']:.1f} s cut at tracking gaps longer than the fill limit")
+    trimmed = u["trimmed_start_s"] + u["trimmed_end_s"]
+    if trimmed > 0:
+        why.append(f"{trimmed:.1f} s trimmed outside the rhythm ({u['trimmed_start_s']:.1f} s at the start, "
+                   f"{u['trimmed_end_s']:.1f} s at the end: rest, raising and lowering the arms)")
+    elif u["reason"] and u["reason"] != "ok":
+        why.append(f"no trimming: {u['reason']}")
+    lines = [text + (": " + "; ".join(why) if why else "")]
+    filled = {k: int(v) for k, v in (c.get("filled") or {}).items() if _num(v) > 0}
+    if filled:
+        worst = sorted(filled, key=lambda k: -filled[k])
+        lines.append(f"filled: {sum(filled.values())} point samples interpolated across short tracking gaps ("
+                     + ", ".join(f"{k} {filled[k]}" for k in worst[:4]) + (", ..." if len(worst) > 4 else "") + ")")
+    else:
+        lines.append("filled: nothing (no tracking gap)" if c.get("filled") else "filled: nothing")
+    if "elbow_deg" not in (c.get("retarget_error") or {}):
+        lines.append("clipped to NAO's limits: " + limits_text(c, joint_names))
+    return lines
 
 
 def uniform_grid(time: np.ndarray, rate: float | None = None) -> tuple[np.ndarray, float, bool]:

@@ -368,11 +368,49 @@ def _mark_best(rounds: Sequence[dict], best: int | None) -> list[dict]:
     return [dict(r, best=_round_value(r, "round", "index", default=i) == best) for i, r in enumerate(rounds)]
 
 
-def rounds_table(rounds: Sequence[dict], width: int | None = None) -> str:
-    """The repeated suggestion rounds as a text table; the decisions wrap to ``width`` columns
-    (default: the terminal's, at least 40 for the decision), continued under their column."""
+#: Short forms of the learner's decisions (regular expression, replacement), for a table that
+#: fits a terminal line; the legend under the table says what the short forms stand for.
+_DECISION_SHORT = (
+    (r"^next round: ?", "next: "),
+    (r"first estimate of the fundamental ([\d.]+) Hz", r"estimate \1 Hz"),
+    (r"fundamental moved to ([\d.]+) Hz", r"moved to \1 Hz"),
+    (r"error [\d.]+ above tolerance", "above tol."),
+    (r"error ([\d.]+) <= tolerance with a stable fundamental", r"within tol., stable"),
+    (r"(\d+) oscillator\(s\) suggested where the residual holds energy", r"+\1 suggested"),
+    (r"(\d+) oscillator\(s\) merged into another at the same frequency", r"\1 merged"),
+    (r"(\d+) oscillator\(s\) restarted at their harmonic of the fundamental", r"\1 retuned"),
+    (r"the beat is steady \(phase within ([\d.]+) rad of it\): back to the demonstration itself", "steady beat"),
+    (r"tempo drifts \(phase up to ([\d.]+) rad off a steady beat\): demonstration resampled to its mean tempo",
+     r"tempo drift \1 rad: resampled"),
+    (r"loop spliced at a whole number of periods", "spliced"),
+    (r"round budget spent \((\d+) rounds\)", r"budget of \1 rounds spent"),
+    (r";\s*", ", "),
+)
+_ROUNDS_LEGEND = (
+    "* the round whose pattern is kept; oscillators: started -> kept; error: RMS over one cycle / standard "
+    "deviation, against the mean of the last five periods (stops the rounds); loop error: the same against every "
+    "period of the loop (picks the kept round on a steady beat); +N suggested: oscillators added where the "
+    "residual holds energy; N retuned: restarted at their harmonic; spliced: the loop cut at whole periods; "
+    "tol.: the tolerance (the decisions in full: pcpg inspect --verbose, and the report)")
+
+
+def short_decision(decision: str) -> str:
+    """A learner's decision in the short form of the rounds table (see :data:`_DECISION_SHORT`)."""
+    import re
+
+    text = str(decision).strip()
+    for pattern, repl in _DECISION_SHORT:
+        text = re.sub(pattern, repl, text)
+    return text.rstrip(", ")
+
+
+def rounds_table(rounds: Sequence[dict], width: int | None = None, full: bool = False) -> str:
+    """The repeated suggestion rounds as a text table, a line per round, that fits ``width``
+    columns (default: the terminal's): the decisions in short form (:func:`short_decision`),
+    cut with "..." when still too long, and the legend once under the table. ``full``: the
+    decisions as the learner wrote them, wrapped under their column (the report's table)."""
     head = ("round", "oscillators", "fundamental", "error", "loop error", "decision")
-    last = len(head) - 1  # the decision, which wraps
+    last = len(head) - 1  # the decision
 
     def number(value):
         value = _finite(value)
@@ -384,31 +422,41 @@ def rounds_table(rounds: Sequence[dict], width: int | None = None) -> str:
         osc = _oscillator_text(_round_value(r, "oscillators", "n_oscillators", "start_frequencies"))
         if "frequencies" in r:
             osc += f" -> {_oscillator_text(r['frequencies']).split(' ')[0]}"
+        decision = _one_line(str(_round_value(r, "decision", default=""))) if _round_value(r, "decision") else ""
         rows.append((
             str(_round_value(r, "round", "index", default=i)) + ("*" if r.get("best") else ""),
             osc,
             _fmt_hz(_finite(w)) if _finite(w) else "none",
             number(_round_value(r, "error", "waveform_error")),
             number(r.get("loop_error")),
-            str(_round_value(r, "decision", default="")),
+            decision if full else short_decision(decision),
         ))
-    widths = [max(len(h), *(len(row[k]) for row in rows)) if rows else len(h) for k, h in enumerate(head)]
-    lines = ["  ".join(h if k == last else h.rjust(widths[k]) for k, h in enumerate(head))]
-    indent = sum(widths[:last]) + 2 * last
     if width is None:
         width = shutil.get_terminal_size((100, 24)).columns
-    room = max(40, width - indent)
+
+    def layout(head, rows):
+        widths = [max(len(h), *(len(row[k]) for row in rows)) if rows else len(h) for k, h in enumerate(head)]
+        return widths, sum(widths[:last]) + 2 * last
+
+    widths, indent = layout(head, rows)
+    if not full and width - indent - 1 < 24:  # a narrow terminal: short headers, oscillators as started -> kept
+        head = ("#", "osc.", "fundamental", "error", "loop", "decision")
+        rows = [(r[0], r[1].split(" ")[0] + (" -> " + r[1].split(" -> ")[1] if " -> " in r[1] else ""), *r[2:])
+                for r in rows]
+        widths, indent = layout(head, rows)
+    lines = ["  ".join(h if k == last else h.rjust(widths[k]) for k, h in enumerate(head))]
+    room = max(12, width - indent - 1)  # the last column of a terminal wraps: leave it free
     for row in rows:
-        decision = textwrap.wrap(row[last], room, break_long_words=False, break_on_hyphens=False) or [""]
+        decision = row[last]
+        if full:
+            parts = textwrap.wrap(decision, max(40, room), break_long_words=False, break_on_hyphens=False) or [""]
+        else:
+            parts = [decision if len(decision) <= room else decision[:max(0, room - 3)].rstrip(" ,") + "..."]
         lines.append("  ".join(c if k == last else c.rjust(widths[k])
-                               for k, c in enumerate((*row[:last], decision[0]))))
-        lines.extend(" " * indent + more for more in decision[1:])
-    if any(r.get("best") for r in rounds):
-        lines.extend(textwrap.wrap(
-            "(* the round whose pattern is kept; oscillators: started -> kept; error: RMS over one cycle / "
-            "standard deviation, against the mean "
-            "of the last five periods, decides when to stop; loop error: the same against the mean of every "
-            "period of the loop, chooses the kept round on a steady beat)", max(40, width)))
+                               for k, c in enumerate((*row[:last], parts[0]))))
+        lines.extend(" " * indent + more for more in parts[1:])
+    lines.extend(textwrap.wrap(_ROUNDS_LEGEND if any(r.get("best") for r in rounds)
+                               else _ROUNDS_LEGEND.split("; ", 1)[1], max(40, width - 1)))
     return "\n".join(lines)
 
 
@@ -434,16 +482,62 @@ def _describe_demo(demo) -> str:
             f"{len(demo.joint_names)} joints: {', '.join(demo.joint_names)}")
 
 
-def _learn_summary(result) -> str:
+def _held(demo, names: Sequence[str]) -> tuple[list[str], str]:
+    """The joints of ``names`` that are constant in ``demo`` and ``LWristYaw, RWristYaw held at 0``
+    (the angle they hold, deg); ([], "") when none is."""
+    import numpy as np
+
+    from .report import held_joints
+
+    held = [n for n in held_joints(demo) if n in names]
+    if not held:
+        return [], ""
+    values = {n: float(np.degrees(demo.angles[0, demo.joint_names.index(n)])) for n in held}
+    if all(abs(v) < 0.05 for v in values.values()):
+        return held, f"{', '.join(held)} held at 0"
+    return held, ", ".join(f"{n} held at {v:.1f}\u00b0" for n, v in values.items())
+
+
+def _waveform_error(pattern, demo) -> float | None:
+    """:func:`pcpg.metrics.waveform_error` of ``pattern`` against the demonstration it was learned
+    from (the same measure for every method); None when the recording is shorter than a period."""
+    from .errors import LearningError
+    from .metrics import waveform_error
+
+    try:
+        idx = [demo.joint_names.index(n) for n in pattern.channel_names]
+        return float(waveform_error(pattern, demo.time, demo.angles[:, idx]))
+    except (LearningError, ValueError):
+        return None
+
+
+def _learn_summary(result, demo=None, error=None) -> str:
+    """The one line of a learned pattern: joints learned (and held), fundamental, components,
+    rounds, waveform error (``error``: :func:`_waveform_error`, beside the kept round's), simulated
+    and wall time."""
+    from .report import simulated_learning_time
+
     p = result.pattern
     comps = sum(len(p.components(i)) for i in range(p.n_channels))
-    text = (f"learned {p.n_channels} joint{'s' if p.n_channels != 1 else ''}: fundamental {p.fundamental:.4f} rad/s ({p.frequency_hz:.3f} Hz, "
+    held, held_text = _held(demo, p.channel_names) if demo is not None else ([], "")
+    n = p.n_channels - len(held)
+    text = (f"learned {n} joint{'s' if n != 1 else ''}" + (f" ({held_text})" if held_text else "")
+            + f": fundamental {p.fundamental:.4f} rad/s ({p.frequency_hz:.3f} Hz, "
             f"period {p.period:.3f} s), {comps} components")
     if result.rounds:
-        err = _round_value(_final_round(result.rounds), "error")
         text += f", {len(result.rounds)} rounds"
-        if err is not None:
-            text += f", waveform error {float(err):.4f}"
+        kept = _finite(_round_value(_final_round(result.rounds), "error"))
+    else:
+        kept = None
+    if error is not None:
+        text += f", waveform error {float(error):.4f} over the recording"
+        if kept is not None:
+            text += f" ({kept:.4f} over its last five periods, the rounds' measure)"
+    elif kept is not None:
+        text += f", waveform error {kept:.4f}"
+    sim_t = simulated_learning_time(result)
+    if sim_t:
+        text += f", {sim_t:.0f} s of simulated learning"
     return text + f", {result.wall_time:.1f} s"
 
 
@@ -465,6 +559,10 @@ def cmd_learn(args, console: Console) -> int:
     if args.joints:
         demo = demo.select(_expand_joints(args.joints, demo.joint_names))
     console.info(f"{args.recording}: {_describe_demo(demo)}")
+    from .cleaning import summary_lines
+
+    for line in summary_lines(demo.cleaning, demo.joint_names):  # what cleaning cut, filled, clipped
+        console.info("  " + line)
     console.detail(f"cleaning: {json.dumps(demo.cleaning, default=str)}")
     from .errors import LearningError, NoRhythmError
 
@@ -504,7 +602,7 @@ def cmd_learn(args, console: Console) -> int:
                                             title=f"pcpg: learning {Path(args.recording).name}")
     if result.rounds:
         console.result(rounds_table(result.rounds))
-    console.result(_learn_summary(result))
+    console.result(_learn_summary(result, demo, _waveform_error(result.pattern, demo)))
     from .retarget import retargeting_line  # what retargeting left: Cartesian error, joints at a limit
 
     if (line := retargeting_line(demo.cleaning, demo.joint_names)) is not None:
@@ -613,7 +711,7 @@ def cmd_inspect(args, console: Console) -> int:
         if console.verbose:
             lines.append("")
             prov = pattern.provenance
-            lines.append(rounds_table(_mark_best(_rounds_of(prov), prov.get("best_round"))))
+            lines.append(rounds_table(_mark_best(_rounds_of(prov), prov.get("best_round")), full=True))
     console.always("\n".join(lines))
     return EXIT_OK
 
@@ -649,7 +747,13 @@ def _play(pattern, duration: float, speed: float, amplitude: float, dt: float):
         gen.set_amplitude_scale(amplitude)
     except ValueError as exc:
         raise _UserError(f"--dt {dt:g}, --speed {speed:g}: {exc}") from None
+    start = (gen.time, gen.position.copy(), gen.velocity.copy(), gen.acceleration.copy(), gen.phase)
     traj = gen.run(int(round(n)))
+    from .pattern import Trajectory
+
+    traj = Trajectory(np.r_[start[0], traj.time], np.vstack([start[1], traj.position]),  # from t = 0
+                      np.vstack([start[2], traj.velocity]), np.vstack([start[3], traj.acceleration]),
+                      np.r_[start[4], traj.phase], traj.channel_names)
     if not all(np.isfinite(a).all() for a in (traj.position, traj.velocity, traj.acceleration)):
         raise _UserError("the played trajectory is not finite (the pattern's offsets or amplitudes are too large "
                          "for this --amplitude); nothing written")
@@ -664,7 +768,7 @@ def cmd_play(args, console: Console) -> int:
     _check_output_file(out)
     traj = _play(pattern, args.duration, args.speed, args.amplitude, args.dt)
     traj.save_csv(out)  # atomic: a temporary file renamed when complete
-    console.result(f"wrote {out}: {traj.time.size} samples of {pattern.n_channels} joints "
+    console.result(f"wrote {out}: {traj.time.size} samples (t = 0 to {traj.time[-1]:g} s) of {pattern.n_channels} joints "
                    f"(position, velocity, acceleration), {args.duration:g} s at {1 / args.dt:g} Hz, "
                    f"speed x{args.speed:g}, amplitude x{args.amplitude:g}")
     return EXIT_OK
@@ -770,7 +874,7 @@ def cmd_demo(args, console: Console) -> int:
         result.pattern.save(tmp / "pattern.json")
         if result.rounds:
             console.info(rounds_table(result.rounds))
-        console.info("      " + _learn_summary(result))
+        console.info("      " + _learn_summary(result, learned_demo, _waveform_error(result.pattern, learned_demo)))
         t = time.perf_counter()
         traj = _play(result.pattern, duration, 1.0, 1.0, 0.001)
         traj.save_csv(tmp / "trajectory.csv")

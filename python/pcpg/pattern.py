@@ -17,14 +17,14 @@ import json
 import os
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Mapping, Sequence
+from typing import Mapping, NamedTuple, Sequence
 
 import numpy as np
 
 from . import _core
-from .errors import PatternError, PatternFileError
+from .errors import OptionError, PatternError, PatternFileError
 
-__all__ = ["Pattern", "PatternGenerator", "Trajectory", "MAX_PATTERN_BYTES"]
+__all__ = ["Pattern", "PatternGenerator", "Trajectory", "Component", "Components", "MAX_PATTERN_BYTES"]
 
 #: Most values (steps x (3 channels + 2)) one :meth:`PatternGenerator.run` records (2 GiB of doubles).
 MAX_RUN_VALUES = 2**28
@@ -157,8 +157,14 @@ class Pattern:
         return self._offsets
 
     def components(self, channel: int | str) -> np.ndarray:
-        """Components of a channel (index or name), shape (K, 3): harmonic, amplitude, phase."""
-        return self._components[self._index(channel)]
+        """Components of a channel (index or name), shape (K, 3): harmonic, amplitude, phase.
+
+        An array (slice it, transpose it, compute with it); iterated row by row it gives
+        :class:`Component` tuples whose harmonic is an ``int``:
+        ``for k, amplitude, phase in pattern.components("LElbowRoll")``."""
+        rows = self._components[self._index(channel)].view(Components)
+        rows._rows = True
+        return rows
 
     def amplitudes(self, channel: int | str) -> np.ndarray:
         """Amplitude per harmonic 1..max_harmonic for a channel, shape (max_harmonic,)."""
@@ -235,6 +241,28 @@ def _version_message(message: str, path=None, text: str | None = None) -> str:
     return message
 
 
+class Component(NamedTuple):
+    """One harmonic of a channel: ``amplitude * sin(harmonic * phi + phase)``."""
+
+    harmonic: int
+    amplitude: float
+    phase: float
+
+
+class Components(np.ndarray):
+    """What :meth:`Pattern.components` returns: the (K, 3) array of a channel's components, whose
+    rows, when iterated, are :class:`Component` tuples (the harmonic an ``int``). Slices,
+    transposes and results of arithmetic behave as plain float arrays (they iterate as arrays)."""
+
+    def __array_finalize__(self, obj):
+        self._rows = False
+
+    def __iter__(self):
+        if getattr(self, "_rows", False):
+            return iter([Component(int(k), float(a), float(p)) for k, a, p in np.asarray(self)])
+        return super().__iter__()
+
+
 @dataclass(frozen=True)
 class Trajectory:
     """Output of :meth:`PatternGenerator.run`. Arrays of shape (n,) or (n, C)."""
@@ -285,11 +313,18 @@ class PatternGenerator:
                  frequency_response: float = 4.0, amplitude_response: float = 5.0):
         if not isinstance(pattern, Pattern):
             raise TypeError(f"PatternGenerator needs a pcpg.Pattern, got {type(pattern).__name__}")
-        if not (np.isfinite(dt) and dt > 0):
-            raise ValueError(f"dt must be a finite time > 0 s, got {dt!r}")
-        # the core refuses a dt at which the highest harmonic would alias (ValueError, with the dt that works)
+        try:
+            ok = bool(np.isfinite(dt) and dt > 0)
+        except TypeError:
+            ok = False
+        if not ok:
+            raise OptionError(f"dt must be a finite time > 0 s, got {dt!r}")
+        # the core refuses a dt at which the highest harmonic would alias (with the dt that works)
         self.pattern = pattern
-        self._core = _core.PatternGenerator(pattern._core, dt, gamma, frequency_response, amplitude_response)
+        try:
+            self._core = _core.PatternGenerator(pattern._core, dt, gamma, frequency_response, amplitude_response)
+        except (ValueError, RuntimeError) as exc:
+            raise OptionError(str(exc)) from None
 
     @property
     def dt(self) -> float:
@@ -301,15 +336,21 @@ class PatternGenerator:
 
     def set_frequency_scale(self, scale: float) -> None:
         """Target speed relative to the learned one (>= 0; 0 stops the cycle)."""
-        self._core.set_frequency_scale(float(scale))
+        try:
+            self._core.set_frequency_scale(float(scale))
+        except (ValueError, RuntimeError) as exc:
+            raise OptionError(str(exc)) from None
 
     def set_amplitude_scale(self, scale) -> None:
         """Target amplitude scale, one scalar for all channels or shape (C,) (>= 0)."""
         scale = np.asarray(scale, dtype=float)
-        if scale.ndim == 0:
-            self._core.set_amplitude_scale(float(scale))
-        else:
-            self._per_channel(scale, self._core.set_channel_amplitude_scale, "amplitude scale")
+        try:
+            if scale.ndim == 0:
+                self._core.set_amplitude_scale(float(scale))
+            else:
+                self._per_channel(scale, self._core.set_channel_amplitude_scale, "amplitude scale")
+        except (ValueError, RuntimeError) as exc:
+            raise OptionError(str(exc)) from None
 
     def set_offset(self, offset) -> None:
         """Target offset added to the pattern's, scalar or shape (C,), channel units."""

@@ -38,9 +38,11 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from .cleaning import summary_lines, time_used
 from .retarget import retargeting_line
 
 __all__ = ["write_report", "write_failure_report", "key_numbers", "observations", "held_joints", "period_estimate",
+           "simulated_learning_time",
            "plot_overview", "plot_demonstration", "plot_learning", "plot_tracking", "plot_drum", "plot_period",
            "plot_recording"]
 
@@ -471,6 +473,20 @@ def plot_overview(demo, pattern, sim, path, joint: str | None = None, dpi: int =
     return Path(path)
 
 
+def simulated_learning_time(result) -> float | None:
+    """Simulated seconds of learning, the one number the command line and the report give: the
+    rounds' lengths added (repeated suggestion; the progress bar's "in all"), else the pool's
+    ``learn_time``, else the last record of the history; None for an offline fit."""
+    rounds = [r for r in (result.rounds or []) if isinstance(r, Mapping)]
+    if rounds and all(_finite(r.get("simulated_time")) for r in rounds):
+        return float(sum(float(r["simulated_time"]) for r in rounds))
+    options = result.options if isinstance(result.options, Mapping) else {}
+    if _finite(options.get("learn_time")):
+        return float(options["learn_time"])
+    t = np.asarray(getattr(result.history, "time", ()), float)
+    return float(t[-1]) if t.size and np.isfinite(t[-1]) and t[-1] > 0 else None
+
+
 def held_joints(demo, tol: float = 1e-6) -> list[str]:
     """Joints whose demonstration is constant (standard deviation at most ``tol`` rad): WristYaw,
     which the retargeting holds at 0 (not observable from skeleton points), or a joint that did
@@ -655,6 +671,15 @@ def _finite(x) -> bool:
         return False
 
 
+def _time_text(cleaning) -> str:
+    u = time_used(cleaning)
+    parts = [f"{u['recorded_s']:.1f} s recorded" if u["recorded_s"] is not None else "recorded length unknown"]
+    parts.append(f"{u['paused_s']:.1f} s dropped at a pause of the timestamps")
+    parts.append(f"{u['gaps_s']:.1f} s cut at tracking gaps")
+    parts.append(f"{u['trimmed_start_s']:.1f} s + {u['trimmed_end_s']:.1f} s trimmed at the start and end")
+    return ", ".join(parts)
+
+
 def key_numbers(demonstration=None, learn_result=None, pattern=None, simulation=None, generated=None,
                 timings=None, estimate=None) -> list[tuple[str, str, str, Any]]:
     """The report's table: (section, quantity, formatted value, raw value) rows; ``estimate``: a
@@ -673,13 +698,15 @@ def key_numbers(demonstration=None, learn_result=None, pattern=None, simulation=
         d = demonstration
         add("demonstration", "recording", str(d.source.get("path", "?")).split(os.sep)[-1] +
             f" ({d.source.get('format', '?')})", d.source.get("path"))
-        add("demonstration", "duration used", f"{d.duration:.1f} s, {d.n_frames} frames at {d.sample_rate:.1f} Hz",
-            d.duration)
+        cleaned = summary_lines(d.cleaning, d.joint_names)  # the lines pcpg learn prints
+        add("demonstration", "duration used", cleaned[0].split(": ", 1)[1] + f"; {d.n_frames} frames at "
+            f"{d.sample_rate:.1f} Hz", d.duration)
+        add("demonstration", "time recorded and cut", _time_text(d.cleaning), time_used(d.cleaning))
         add("demonstration", "joints", f"{len(d.joint_names)}: " + ", ".join(d.joint_names), list(d.joint_names))
-        filled = d.cleaning.get("filled_total")
-        if filled is not None:
-            add("demonstration", "cleaning", f"{filled} point samples filled, {d.cleaning.get('dropped', 0)} frames "
-                f"trimmed, low-pass {d.cleaning.get('lowpass_hz')} Hz", filled)
+        if d.cleaning:
+            lp = d.cleaning.get("lowpass_hz")
+            add("demonstration", "gaps filled", cleaned[1].split(": ", 1)[1], d.cleaning.get("filled_total", 0))
+            add("demonstration", "low-pass", f"{float(lp):g} Hz, zero-phase" if _finite(lp) else "none", lp)
         seg = d.cleaning.get("segment")
         if seg and len(seg) == 2 and _finite(seg[0]) and _finite(seg[1]):
             _, trim0, trim1, why = _recording_axis(d)
@@ -747,7 +774,7 @@ def key_numbers(demonstration=None, learn_result=None, pattern=None, simulation=
                 add("learning", "waveform error per joint", text,
                     dict(zip(r.pattern.channel_names, map(float, ce))))
             add("learning", "rounds", str(len(r.rounds)), len(r.rounds))
-        sim_t = float(r.history.time[-1]) if np.size(r.history.time) else None
+        sim_t = simulated_learning_time(r)
         if sim_t:
             add("learning", "simulated learning time", f"{sim_t:.0f} s", sim_t)
         add("learning", "computation", f"{r.wall_time:.2f} s" + (f" (x{sim_t / r.wall_time:.0f} faster than real time)"
@@ -1043,7 +1070,7 @@ def write_report(directory, *, demonstration=None, learn_result=None, pattern=No
         if learn_result.rounds:
             from .cli import rounds_table
 
-            sections.append("<pre>" + html.escape(rounds_table(learn_result.rounds)) + "</pre>")
+            sections.append("<pre>" + html.escape(rounds_table(learn_result.rounds, width=118, full=True)) + "</pre>")
     if "tracking" in figures:
         sections.append("<h2>The robot's tracking</h2>" + _figure_html(
             figures["tracking"], "commanded and simulated joint angles",

@@ -78,6 +78,7 @@ import numpy as np
 from scipy.linalg import solveh_banded
 
 from . import nao
+from .cleaning import limits_text
 
 __all__ = [
     "POINT_NAMES",
@@ -566,19 +567,7 @@ def retargeting_line(cleaning: Mapping, joint_names=None) -> str | None:
     e, h = err["elbow_deg"], err["hand_deg"]
     text = (f"retargeting: elbow error {e['rms']:.1f}\u00b0 RMS (max {e['max']:.1f}\u00b0), "
             f"hand {h['rms']:.1f}\u00b0 RMS (max {h['max']:.1f}\u00b0); at a limit: ")
-    share = cleaning.get("at_limit") or {}
-    excess = cleaning.get("max_excess_deg") or {}
-    names = [n for n in (joint_names if joint_names is not None else share) if share.get(n, 0.0) > 0.0]
-    names.sort(key=lambda n: -share[n])
-    if not names:
-        return text + "none"
-    parts = []
-    for i, n in enumerate(names):
-        pct = 100.0 * share[n]
-        pct_text = f"{pct:.0f} %" if pct >= 1.0 else "<1 %"
-        past = excess.get(n, 0.0)
-        parts.append(f"{n} {pct_text}{' of frames' if i == 0 else ''} (max {past:.{0 if past >= 1.0 else 1}f}\u00b0 past)")
-    return text + ", ".join(parts)
+    return text + limits_text(cleaning, joint_names)
 
 
 def _swap_sides(points):

@@ -30,7 +30,7 @@ from .bvh import read_bvh
 from .kinect import N_COLUMNS, parse_kinect_v1
 from .msr import parse_msr3d
 from .names import resolve_names
-from .tables import TIME_NAMES, parse_angles, parse_positions
+from .tables import TIME_NAMES, parse_angles, parse_positions, played_columns
 
 __all__ = ["load_demonstration", "load_points", "detect_format", "points_to_demonstration", "FORMATS", "PointRecording", "resolve_names"]
 
@@ -66,8 +66,8 @@ def detect_format(path, text: str | None = None) -> str:
             line=ln,
         )
     names = f[1:] if f and f[0].strip().lower() in TIME_NAMES else f
-    if names and all(n.strip() in nao.JOINT_NAMES for n in names):
-        return "angles"
+    if names and (all(n.strip() in nao.JOINT_NAMES for n in names) or played_columns(names) is not None):
+        return "angles"  # a joint-angle table, or pcpg play's CSV
     if len(f) == N_COLUMNS:  # 80 value columns cannot be x, y, z triples
         return "kinect"
     if names and any(_COORD.match(n.strip()) for n in names):
@@ -253,6 +253,7 @@ def _without_time_jumps(time, max_gap, report, path) -> slice:
     if time.size < MIN_FRAMES:
         raise DemonstrationError(f"too few frames ({time.size}); need at least {MIN_FRAMES}", path=path)
     dt = np.diff(time)
+    report.recorded_s = float(time[-1] - time[0])
     limit = max(max_gap, 10.0 * float(np.median(dt)))
     jumps = np.flatnonzero(dt > limit)
     if jumps.size == 0:
@@ -263,6 +264,7 @@ def _without_time_jumps(time, max_gap, report, path) -> slice:
     if stop - start < MIN_FRAMES:
         raise DemonstrationError(f"too few frames ({stop - start}) between pauses of the timestamps", path=path)
     report.dropped_input_frames = int(time.size - (stop - start))
+    report.paused_s = float(report.recorded_s - (time[stop - 1] - time[start]))
     report.notes.append(
         f"timestamps pause {jumps.size} time(s) (longest {dt.max():.3g} s); kept input frames {start}..{stop - 1}"
     )
@@ -386,6 +388,7 @@ def points_to_demonstration(
         time = grid
     else:
         rate = (time.size - 1) / (time[-1] - time[0])
+        report.recorded_s = float(time[-1] - time[0])
         report.notes.append("not cleaned")
     report.sample_rate = float(rate)
 
@@ -452,6 +455,7 @@ def _angles_to_demonstration(t, a, names, source, *, arms, mirror, wrist, clean,
         t = grid
     else:
         rate = (t.size - 1) / (t[-1] - t[0])
+        report.recorded_s = float(t[-1] - t[0])
         report.notes.append("not cleaned")
     report.sample_rate = float(rate)
     unclipped = a

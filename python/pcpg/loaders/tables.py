@@ -18,7 +18,7 @@ from ..errors import DemonstrationError
 from ._common import MIN_FRAMES, PointRecording, data_lines, parse_floats, read_text, split_fields, timestamps_to_seconds
 from .names import resolve_names
 
-__all__ = ["parse_positions", "read_positions", "parse_angles", "read_angles", "TIME_NAMES"]
+__all__ = ["parse_positions", "read_positions", "parse_angles", "read_angles", "played_columns", "TIME_NAMES"]
 
 TIME_NAMES = {"time": None, "t": None, "timestamp": None, "time_s": "s", "time_ms": "ms", "time_us": "us", "seconds": "s"}
 _COORD = re.compile(r"^(.+?)[._ ]([xyzXYZ])$")
@@ -106,12 +106,40 @@ def read_positions(path, **kw) -> PointRecording:
     return parse_positions(read_text(path), path, **kw)
 
 
+#: Columns of a ``pcpg play`` CSV beside the joint angles: the phase, and each joint's velocity
+#: and acceleration (``LShoulderPitch.velocity``); an angle table may hold them, they are not read.
+PLAY_EXTRA_SUFFIXES = (".velocity", ".acceleration")
+
+
+def played_columns(names) -> list[int] | None:
+    """Indices of the joint-angle columns among ``names`` (the header after the time column) when
+    they are a ``pcpg play`` CSV's (joints, ``phase``, ``JOINT.velocity``, ``JOINT.acceleration``);
+    None for any other header."""
+    names = [n.strip() for n in names]
+    joints = [i for i, n in enumerate(names) if n in nao.JOINT_NAMES]
+    extra = [n for n in names if n not in nao.JOINT_NAMES]
+    if not joints or not extra:
+        return None
+    for n in extra:
+        if n != "phase" and not any(n.endswith(sfx) and n[: -len(sfx)] in nao.JOINT_NAMES
+                                    for sfx in PLAY_EXTRA_SUFFIXES):
+            return None
+    return joints
+
+
 def parse_angles(text: str, path=None, *, angle_units="rad", frame_rate=None, time_units=None):
-    """Returns ``(time, angles (T, J), joint_names, info)``; angles converted to rad."""
+    """Returns ``(time, angles (T, J), joint_names, info)``; angles converted to rad. A ``pcpg play``
+    CSV is read as one (its phase, velocity and acceleration columns are left out)."""
     if angle_units not in ("rad", "deg"):
         raise DemonstrationError(f"angle_units must be 'rad' or 'deg', got {angle_units!r}", path=path)
     hline, header, rows, lines = _table(text, path)
     t, first, info = _time_axis(header, rows, lines, path, hline, frame_rate, time_units)
+    played = played_columns(header[first:])
+    if played is not None:  # keep the angle columns only
+        keep = list(range(first)) + [first + i for i in played]
+        header = [header[i] for i in keep]
+        rows = [(ln, [f[i] for i in keep]) for ln, f in rows]
+        info["played"] = True
     names = [h.strip() for h in header[first:]]
     if not names:
         raise DemonstrationError("no joint columns", path=path, line=hline)
