@@ -297,8 +297,8 @@ def test_play_writes_the_trajectory(work, learned):
     assert header[:2] == ["time", "phase"]
     assert "LShoulderPitch" in header and "LElbowRoll.velocity" in header
     data = np.loadtxt(out, delimiter=",", skiprows=1)
-    assert data.shape == (750, 2 + 3 * 2)
-    assert np.allclose(np.diff(data[:, 0]), 0.002)
+    assert data.shape == (751, 2 + 3 * 2)  # t = 0, 0.002, ..., 1.5
+    assert data[0, 0] == 0.0 and np.allclose(np.diff(data[:, 0]), 0.002)
     assert str(out) in r.stdout
 
 
@@ -348,7 +348,7 @@ def test_simulate_without_scene(work, learned):
 def test_simulate_drum(work, learned):
     _, path = learned
     out = work / "sim-drum"
-    r = run("simulate", path, "--duration", "1.5", "--quick", "--no-report", "-o", out)
+    r = run("simulate", path, "--scene", "drum", "--duration", "1.5", "--quick", "--no-report", "-o", out)
     assert r.returncode == 0, r.stderr
     m = json.loads((out / "metrics.json").read_text())["metrics"]
     assert "drum" in m

@@ -165,3 +165,170 @@ def test_components_give_the_harmonic_as_an_int():
     k, a, ph = p.components("a").T  # still an array: columns, slices, arithmetic
     assert k.tolist() == [1.0, 3.0] and p.components(0)[:, 1].sum() == pytest.approx(0.7)
     assert np.asarray(p.components("a")).shape == (2, 3)
+
+
+# -- loader options are flags, and messages name them --------------------------------------------
+def test_every_loader_option_the_readme_documents_is_a_learn_and_learn_batch_flag():
+    for command in ("learn", "learn-batch"):
+        r = run(command, "--help")
+        for flag in ("--frame-rate", "--up-axis", "--units", "--min-confidence", "--angle-units", "--time-units",
+                     "--format", "--arms", "--mirror"):
+            assert flag in r.stdout, (command, flag)
+
+
+def test_a_message_names_the_flag_on_the_command_line_and_the_keyword_in_python(tmp_path):
+    t = np.arange(600) / 30.0
+    table = tmp_path / "no-time.csv"
+    table.write_text("LShoulderPitch,LElbowRoll\n" + "\n".join(
+        f"{0.5 * np.sin(2 * np.pi * x):.5f},{-0.8 + 0.3 * np.sin(2 * np.pi * x):.5f}" for x in t) + "\n")
+    r = run("learn", table, "-o", tmp_path / "p.json")
+    assert r.returncode == 1 and "no --frame-rate given" in r.stderr and "frame_rate" not in r.stderr
+    with pytest.raises(pcpg.errors.DemonstrationError, match="no frame_rate= given") as info:
+        pcpg.load_demonstration(table)
+    assert info.value.options == ["frame_rate"]
+    r = run("learn", table, "--frame-rate", "30", "-o", tmp_path / "p.json")
+    assert r.returncode == 0, r.stderr
+    assert pcpg.Pattern.load(tmp_path / "p.json").frequency_hz == pytest.approx(1.0, rel=0.005)
+    odd = tmp_path / "odd.txt"
+    odd.write_text("1 2 3\n4 5 6\n")
+    r = run("learn", odd, "-o", tmp_path / "q.json")
+    assert r.returncode == 1 and "pass --format" in r.stderr and "format=" not in r.stderr
+
+
+def test_the_angle_units_flag_reads_degrees(tmp_path):
+    t = np.arange(900) / 30.0
+    table = tmp_path / "deg.csv"
+    table.write_text("time,LShoulderPitch\n" + "\n".join(f"{x:.5f},{40 + 20 * np.sin(2 * np.pi * 0.9 * x):.4f}"
+                                                         for x in t) + "\n")
+    r = run("learn", table, "--angle-units", "deg", "-o", tmp_path / "p.json")
+    assert r.returncode == 0, r.stderr
+    p = pcpg.Pattern.load(tmp_path / "p.json")
+    assert np.degrees(p.offsets[0]) == pytest.approx(40, abs=1.0)
+
+
+# -- wrong kinds of file -------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def a_pattern(tmp_path_factory):
+    d = tmp_path_factory.mktemp("kinds")
+    p = pcpg.Pattern.from_components(2 * np.pi * 1.5, {
+        "LShoulderPitch": (0.9, [(1, 0.3, 0.0)]), "LElbowRoll": (-1.0, [(1, 0.3, 1.0)])})
+    p.save(d / "p.json")
+    return d, d / "p.json"
+
+
+@pytest.mark.parametrize("command", ["inspect", "play", "simulate"])
+def test_a_recording_given_for_a_pattern_is_named_as_one(kinect, a_pattern, command):
+    d, _ = a_pattern
+    args = [command, kinect] + ([] if command == "inspect" else ["-o", d / f"out-{command}"])
+    r = run(*args)
+    assert r.returncode == 1
+    assert f"this is a recording (kinect), not a pattern (learn it first: pcpg learn {kinect})" in r.stderr
+    assert "JSON" not in r.stderr
+
+
+def test_a_pattern_given_to_learn_is_named_as_one(a_pattern):
+    d, p = a_pattern
+    r = run("learn", p, "-o", d / "again.json")
+    assert r.returncode == 1 and "this is a pattern file, not a recording" in r.stderr
+
+
+def test_inspect_json_fed_back_is_recognised_as_a_description(a_pattern):
+    d, p = a_pattern
+    r = run("inspect", "--json", p)
+    description = d / "described.json"
+    description.write_text(r.stdout)
+    assert "a description of the pattern, not a pattern file" in " ".join(run("inspect", "--help").stdout.split())
+    for command in (["inspect"], ["play"], ["learn"]):
+        r = run(*command, description, *(["-o", d / "x.out"] if command != ["inspect"] else []))
+        assert r.returncode == 1, command
+        assert "the output of pcpg inspect --json" in r.stderr, command
+    r = run("play", description, "-o", d / "x.csv")
+    assert f"give the pattern file itself, {p}" in r.stderr
+
+
+# -- what limits --------------------------------------------------------------------------------
+def test_play_names_the_joint_an_amplitude_pushes_past_its_limit_and_by_how_much(a_pattern):
+    d, p = a_pattern
+    from pcpg import nao
+    from pcpg.sim.metrics import pattern_path
+
+    r = run("play", p, "--amplitude", "3", "--duration", "1", "-o", d / "wide.csv")
+    assert r.returncode == 0, r.stderr
+    q, _, _ = pattern_path(pcpg.Pattern.load(p), np.linspace(0, 2 * np.pi, 720, endpoint=False), 3.0)
+    low = float(np.degrees(q[:, 1].min()))  # LElbowRoll: -1.0 - 0.9 rad, below its lower limit
+    past = float(np.degrees(nao.joint("LElbowRoll").lower)) - low
+    assert past > 5
+    assert (f"warning: at amplitude x3 LElbowRoll reaches {low:.1f}\u00b0, {past:.1f}\u00b0 past NAO's lower limit"
+            in r.stdout)
+    assert "LShoulderPitch reaches" not in r.stdout  # 0.9 +- 0.9 rad stays within [-119.5, 119.5] deg
+    r = run("play", p, "--duration", "1", "-o", d / "ok.csv")
+    assert "warning" not in r.stdout  # within every limit at x1
+
+
+def test_play_names_the_velocity_limit_and_the_speed_that_stays_within_it(a_pattern):
+    d, p = a_pattern
+    from pcpg import nao
+
+    r = run("play", p, "--speed", "4", "--duration", "1", "-o", d / "fast.csv")
+    peak = 0.3 * 2 * np.pi * 1.5 * 4  # rad/s of LShoulderPitch at x4
+    limit = nao.joint("LShoulderPitch").velocity
+    feasible = limit / (peak / 4)
+    assert (f"speed x4 is beyond NAO's velocity limit on LShoulderPitch: {np.degrees(peak):.0f}\u00b0/s of "
+            f"{np.degrees(limit):.0f}\u00b0/s (feasible up to x{feasible:.2f})") in r.stdout
+
+
+# -- the scene ----------------------------------------------------------------------------------
+from sim_helpers import needs_dart  # noqa: E402
+
+
+@needs_dart
+def test_simulate_is_in_free_space_unless_the_drum_is_asked_for(a_pattern, tmp_path):
+    d, p = a_pattern
+    r = run("simulate", p, "--duration", "1", "--quick", "-o", tmp_path / "free")
+    assert r.returncode == 0, r.stderr
+    config = json.loads((tmp_path / "free" / "metrics.json").read_text())["config"]
+    assert config["scene"] is None
+    page = re.sub(r"base64,[A-Za-z0-9+/=]+", "", (tmp_path / "free" / "report.html").read_text())
+    assert "NAO drumming" not in page and "the pad" not in page.lower() and "drumsticks" not in page
+    assert "no drum, no sticks" in page
+    assert "<title>pcpg simulation: NAO playing p.json</title>" in page
+
+
+@needs_dart
+def test_a_drum_page_says_how_the_pad_was_placed(tmp_path):
+    import sys as _sys
+    from pathlib import Path
+
+    _sys.path.insert(0, str(Path(__file__).parent))
+    from sim_helpers import make_pattern
+
+    make_pattern().save(tmp_path / "drum.json")
+    r = run("simulate", tmp_path / "drum.json", "--scene", "drum", "--duration", "1.5", "--quick",
+            "-o", tmp_path / "drum")
+    assert r.returncode == 0, r.stderr
+    page = (tmp_path / "drum" / "report.html").read_text()
+    assert "<title>pcpg simulation: NAO drumming drum.json</title>" in page
+    assert "NAO drumming (simulated)" in page
+    from pcpg.report import pad_placement
+    from pcpg.sim import simulate
+
+    sim = simulate(pcpg.Pattern.load(tmp_path / "drum.json"), 0.2, scene="drum")
+    sentence = pad_placement(sim)  # the pad depends on the pattern only, not on the run's length
+    assert sentence.startswith("The pad was placed from the pattern's own stick-tip path")
+    assert f"its top {100 * sim.pad.strike_depth:.0f} cm above the higher of the sticks' lowest points" in sentence
+    import html
+
+    assert html.escape(sentence) in page
+
+
+@needs_dart
+def test_simulate_says_which_limit_a_speed_is_beyond(a_pattern, tmp_path):
+    d, p = a_pattern
+    r = run("simulate", p, "--speed", "4", "--duration", "0.5", "--quick", "--no-report", "-o", tmp_path / "fast")
+    assert r.returncode == 0, r.stderr
+    m = json.loads((tmp_path / "fast" / "metrics.json").read_text())["metrics"]
+    assert m["beyond_max_speed"]
+    line = next(ln for ln in r.stdout.splitlines() if "is beyond NAO's" in ln)
+    assert (f"speed x4 is beyond NAO's {m['limited_by']} limit for this pattern (feasible up to "
+            f"x{m['max_speed_factor']:.2f}, {m[m['limited_by'] + '_limiting_joint']})") in line
+    assert "torque saturated 0.0 %" not in r.stdout or "expect saturated torques" not in r.stdout

@@ -774,6 +774,9 @@ def add_parser(subparsers, parents: Iterable[argparse.ArgumentParser] = ()) -> a
     p.add_argument("--integrator", choices=("rk4", "auto", "euler"), default=None,
                    help="oscillator integration (rsl, pool, afs; default rk4); auto is about three times "
                         "faster on joint motion")
+    from .cli import add_loader_arguments
+
+    add_loader_arguments(p)
     p.add_argument("--timeout", type=_timeout, default=DEFAULT_TIMEOUT, metavar="SECONDS",
                    help=f"time limit per recording; one that takes longer is reported as failed "
                         f"(default: {DEFAULT_TIMEOUT:g}, at most {MAX_TIMEOUT:g}; 0: no limit)")
@@ -816,6 +819,9 @@ def run(args) -> int:
     load = {"arms": args.arms, "mirror": bool(args.mirror)}
     if args.format:
         load["format"] = args.format
+    from .cli import cli_message, loader_options
+
+    load.update(loader_options(args))
     learn_options = {"method": args.method}
     if getattr(args, "integrator", None) is not None:
         if args.method == "fourier":
@@ -828,12 +834,12 @@ def run(args) -> int:
                              pattern=args.pattern, load_options=load, progress=verbosity >= 0 and sys.stderr,
                              timeout=getattr(args, "timeout", DEFAULT_TIMEOUT), **learn_options)
     except (PcpgError, OSError) as exc:
-        print(f"pcpg learn-batch: error: {_one_line(exc)}", file=sys.stderr, flush=True)
+        print(f"pcpg learn-batch: error: {cli_message(_one_line(exc))}", file=sys.stderr, flush=True)
         return 1
     except KeyboardInterrupt:
         print("\npcpg learn-batch: interrupted", file=sys.stderr, flush=True)
         return 130
     if verbosity >= 0:
-        print(report.table(), flush=True)
+        print(cli_message(report.table()), flush=True)  # the reasons name the flags
         print(f"wrote {Path(args.output) / SUMMARY_JSON} and {SUMMARY_CSV}", flush=True)
     return 0 if report.ok else 1

@@ -306,6 +306,64 @@ def _check_output_file(path: Path) -> None:
     check_output_file(path)
 
 
+#: The loader options ``pcpg learn`` and ``learn-batch`` offer as flags (keyword of
+#: :func:`pcpg.load_demonstration` -> flag); messages that name the keyword name the flag instead.
+LOADER_FLAGS = {"format": "--format", "arms": "--arms", "mirror": "--mirror", "frame_rate": "--frame-rate",
+                "up_axis": "--up-axis", "units": "--units", "min_confidence": "--min-confidence",
+                "angle_units": "--angle-units", "time_units": "--time-units"}
+
+
+def cli_message(message: str) -> str:
+    """A loader's message for the command line: ``frame_rate=`` becomes ``--frame-rate``; an option
+    without a flag (``joint_map=``) is marked as one of the Python interface."""
+    import re
+
+    from .errors import LOADER_OPTIONS
+
+    def flag(m):
+        name, eq = m.group(1), m.group(2)
+        if name in LOADER_FLAGS:
+            return LOADER_FLAGS[name] + ("" if eq == "=" else eq)
+        return f"{name}= of pcpg.load_demonstration (Python; no flag)" if eq == "=" else m.group(0)
+
+    return re.sub(r"\b(" + "|".join(LOADER_OPTIONS) + r")(=|\b(?= must))", flag, str(message))
+
+
+def add_loader_arguments(p: argparse.ArgumentParser) -> None:
+    """The loader options every command that reads recordings offers (besides --format, --arms,
+    --mirror): see :func:`pcpg.load_demonstration` and docs/formats.md."""
+    g = p.add_argument_group("reading the recording (see docs/formats.md)")
+    g.add_argument("--frame-rate", type=_positive(), metavar="HZ",
+                   help="frame rate of a file without timestamps (MSR: 15 by default), or a BVH Frame Time override")
+    g.add_argument("--up-axis", metavar="AXIS", help="vertical axis of the file (y, +z, -y ...) when it has neither "
+                                                     "hips nor spine (default: y up)")
+    g.add_argument("--units", choices=("m", "cm", "mm"), help="position unit (default: detected from the shoulder width)")
+    g.add_argument("--min-confidence", type=_fraction, metavar="X",
+                   help="a point tracked with a lower confidence counts as missing (default: 0.5)")
+    g.add_argument("--angle-units", choices=("rad", "deg"), help="unit of an angle table (default: rad)")
+    g.add_argument("--time-units", choices=("s", "ms", "us"), help="unit of the timestamps (default: detected)")
+
+
+def loader_options(args) -> dict:
+    """Keyword options of :func:`pcpg.load_demonstration` from the flags of :func:`add_loader_arguments`."""
+    out = {}
+    for name in ("frame_rate", "up_axis", "units", "min_confidence", "angle_units", "time_units"):
+        value = getattr(args, name, None)
+        if value is not None:
+            out[name] = value
+    return out
+
+
+def _fraction(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not 0.0 <= value <= 1.0:
+        raise argparse.ArgumentTypeError(f"must lie in [0, 1], got {text}")
+    return value
+
+
 def _load_pattern(path: str):
     from .pattern import Pattern
 
@@ -555,7 +613,8 @@ def cmd_learn(args, console: Console) -> int:
         raise _UserError(f"-o {out}: the directory {out.parent} does not exist")
     _check_output_file(out)
     report_dir = check_output_directory(args.report) if args.report else None
-    demo = load_demonstration(args.recording, format=args.format, arms=args.arms, mirror=args.mirror)
+    demo = load_demonstration(args.recording, format=args.format, arms=args.arms, mirror=args.mirror,
+                              **loader_options(args))
     if args.joints:
         demo = demo.select(_expand_joints(args.joints, demo.joint_names))
     console.info(f"{args.recording}: {_describe_demo(demo)}")
@@ -760,6 +819,38 @@ def _play(pattern, duration: float, speed: float, amplitude: float, dt: float):
     return traj
 
 
+def limit_warnings(pattern, speed: float = 1.0, amplitude: float = 1.0, *, velocity: bool = True,
+                   clipped: str = "") -> list[str]:
+    """What NAO's limits say about playing ``pattern`` at ``speed`` and ``amplitude``, one sentence
+    per joint that passes one: the position limit (which joint, how far, at which amplitude) and,
+    with ``velocity``, the velocity limit (how fast, the speed that stays within it). ``clipped``:
+    what then happens to the command, appended to the position sentences."""
+    import numpy as np
+
+    from . import nao
+    from .sim.metrics import pattern_path
+
+    phases = np.linspace(0.0, 2 * np.pi, 720, endpoint=False)
+    q, dq, _ = pattern_path(pattern, phases, amplitude)
+    out = []
+    for i, name in enumerate(pattern.channel_names):
+        if name not in nao.JOINT_NAMES:
+            continue
+        j = nao.joint(name)
+        hi, lo = float(q[:, i].max()), float(q[:, i].min())
+        for value, limit, past in ((hi, j.upper, hi - j.upper), (lo, j.lower, j.lower - lo)):
+            if past > 1e-6:
+                out.append(f"at amplitude x{amplitude:g} {name} reaches {math.degrees(value):.1f}\u00b0, "
+                           f"{math.degrees(past):.1f}\u00b0 past NAO's {'upper' if limit == j.upper else 'lower'} "
+                           f"limit of {math.degrees(limit):.1f}\u00b0" + (f" ({clipped})" if clipped else ""))
+        peak = float(np.max(np.abs(pattern.fundamental * dq[:, i])))
+        if velocity and peak > 0 and speed * peak > j.velocity * (1 + 1e-9):
+            out.append(f"speed x{speed:g} is beyond NAO's velocity limit on {name}: "
+                       f"{math.degrees(speed * peak):.0f}\u00b0/s of {math.degrees(j.velocity):.0f}\u00b0/s "
+                       f"(feasible up to x{j.velocity / peak:.2f})")
+    return out
+
+
 def cmd_play(args, console: Console) -> int:
     pattern = _load_pattern(args.pattern)
     out = Path(args.output)
@@ -768,6 +859,8 @@ def cmd_play(args, console: Console) -> int:
     _check_output_file(out)
     traj = _play(pattern, args.duration, args.speed, args.amplitude, args.dt)
     traj.save_csv(out)  # atomic: a temporary file renamed when complete
+    for line in limit_warnings(pattern, args.speed, args.amplitude, clipped="the CSV holds it unclipped"):
+        console.result(f"warning: {line}")
     console.result(f"wrote {out}: {traj.time.size} samples (t = 0 to {traj.time[-1]:g} s) of {pattern.n_channels} joints "
                    f"(position, velocity, acceleration), {args.duration:g} s at {1 / args.dt:g} Hz, "
                    f"speed x{args.speed:g}, amplitude x{args.amplitude:g}")
@@ -790,8 +883,12 @@ def _simulation_summary(metrics: dict) -> list[str]:
                      f"({drum['missed']} missed, {drum['extra']} extra)"
                      + (f", timing jitter {1000 * jit:.1f} ms" if jit is not None and math.isfinite(jit) else ""))
     if metrics.get("beyond_max_speed"):
-        lines.append(f"warning      speed x{metrics['speed']:g} is beyond NAO's limits for this pattern "
-                     f"(x{metrics['max_speed_factor']:.2f}): expect saturated torques and lagging joints")
+        lim = metrics.get("limited_by", "?")
+        what = {"velocity": "the joints' speed is capped: expect them to lag the command",
+                "effort": "expect saturated torques and lagging joints"}.get(lim, "expect lagging joints")
+        lines.append(f"warning      speed x{metrics['speed']:g} is beyond NAO's {lim} limit for this pattern "
+                     f"(feasible up to x{metrics['max_speed_factor']:.2f}, "
+                     f"{metrics.get(lim + '_limiting_joint', '?')}): {what}")
     rtf = metrics.get("real_time_factor")
     lines.append(f"speed        simulated {metrics['duration_s']:.1f} s in {metrics['wall_time_s']:.1f} s"
                  + (f" (x{rtf:.1f} real time)" if rtf is not None else ""))
@@ -824,10 +921,14 @@ def cmd_simulate(args, console: Console) -> int:
     with atomic_directory(out) as tmp:
         _save_simulation(result, tmp, gif_frames=60 if args.quick else 250)
         if not args.no_report:
+            what = "NAO drumming" if result.pad is not None else "NAO playing"
             _report.write_report(tmp, pattern=pattern, simulation=result,
-                                 title=f"pcpg simulation of {Path(args.pattern).name}")
+                                 title=f"pcpg simulation: {what} {Path(args.pattern).name}")
     for line in _simulation_summary(result.metrics):
         console.result(line)
+    for line in limit_warnings(pattern, args.speed, args.amplitude, velocity=False,
+                               clipped="the simulation clips the command at the limit"):
+        console.result(f"warning      {line}")
     console.result(f"wrote {out}/" + ("" if args.no_report else f"  (report: {out / 'report.html'})"))
     return EXIT_OK
 
@@ -980,6 +1081,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="oscillator integration (rsl, pool, afs): rk4 (default): accurate on fast harmonics; "
                         "auto: Euler where the oscillators turn slowly, about three times faster on joint motion; "
                         "euler")
+    add_loader_arguments(p)
     p.add_argument("-o", "--output", default="pattern.json", metavar="PATTERN.json",
                    help="pattern file to write (default: pattern.json)")
     p.add_argument("--report", metavar="DIR",
@@ -997,7 +1099,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = add("inspect", "describe a pattern file",
             "Print a pattern's fundamental frequency, period, channels, components and provenance.", cmd_inspect)
     p.add_argument("pattern", metavar="PATTERN.json")
-    p.add_argument("--json", action="store_true", help="machine-readable JSON on stdout")
+    p.add_argument("--json", action="store_true",
+                   help="machine-readable JSON on stdout: a description of the pattern, not a pattern file "
+                        "(play and simulate refuse it, and say so)")
     p.add_argument("--full", action="store_true", help="with --json: the whole provenance (learning log)")
 
     p = add("play", "play a pattern into a trajectory CSV",
@@ -1017,8 +1121,9 @@ def build_parser() -> argparse.ArgumentParser:
             "Play the pattern on NAO's arms in DART (1 kHz computed-torque servo) and write metrics,\n"
             "trajectories, plots, a GIF and report.html into a directory.", cmd_simulate)
     p.add_argument("pattern", metavar="PATTERN.json")
-    p.add_argument("--scene", choices=("drum", "none"), default="drum",
-                   help="drum: drumsticks and a pad, hits measured (default); none: the arms alone")
+    p.add_argument("--scene", choices=("drum", "none"), default="none",
+                   help="none: the arms alone in free space (default); drum: drumsticks and a pad placed "
+                        "under the sticks' lowest points, hits measured")
     p.add_argument("--duration", type=_positive(), default=10.0, metavar="S", help="simulated seconds (default: 10)")
     p.add_argument("--speed", type=_positive(), default=1.0, metavar="X", help="frequency scale (default: 1)")
     p.add_argument("--amplitude", type=_positive(float, allow_zero=True), default=1.0, metavar="X",
@@ -1072,6 +1177,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         message = str(exc) if not isinstance(exc, OSError) or not exc.filename else \
             f"{exc.filename}: {exc.strerror or exc}"
         kind = "" if isinstance(exc, (PcpgError, _UserError)) else f"{type(exc).__name__}: "
+        if args.command in ("learn", "learn-batch"):
+            message = cli_message(message)  # name the flags, not the Python keywords
         print(f"{_PROG} {args.command}: error: {kind}{_one_line(message)}", file=console.err, flush=True)
         return EXIT_FAILURE
     except KeyboardInterrupt:

@@ -6,6 +6,8 @@ can tell them apart from programming errors.
 
 from __future__ import annotations
 
+import re
+
 __all__ = ["PcpgError", "DemonstrationError", "LearningError", "NoRhythmError", "PatternError", "PatternFileError", "SimulationError",
            "OutputFileError", "InputFileError", "BatchError", "OptionError"]
 
@@ -14,8 +16,21 @@ class PcpgError(Exception):
     """Base class of the errors that describe a problem with the user's input."""
 
 
+#: Keyword options of :func:`pcpg.load_demonstration` that a loader's message may name, written
+#: ``name=`` in the message (the command line rewrites them to its flags, ``--frame-rate``).
+LOADER_OPTIONS = ("format", "arms", "mirror", "units", "up_axis", "frame_rate", "joint_map", "angle_units",
+                  "time_units", "min_confidence", "max_gap", "lowpass_hz", "resample_rate", "trim", "clean")
+_OPTION_MENTION = re.compile(r"\b(" + "|".join(LOADER_OPTIONS) + r")(=|\b(?= must))")
+
+
+def options_named(message: str) -> list[str]:
+    """The :data:`LOADER_OPTIONS` a message names (``frame_rate=``, ``min_confidence must ...``)."""
+    return list(dict.fromkeys(m.group(1) for m in _OPTION_MENTION.finditer(str(message))))
+
+
 class DemonstrationError(PcpgError, ValueError):
-    """A recording could not be read or cleaned; the message names the file and, where known, the line."""
+    """A recording could not be read or cleaned; the message names the file and, where known, the line.
+    ``options``: the keyword options of :func:`pcpg.load_demonstration` it names (``["frame_rate"]``)."""
 
     def __init__(self, message: str, *, path=None, line: int | None = None):
         where = ""
@@ -27,6 +42,7 @@ class DemonstrationError(PcpgError, ValueError):
         super().__init__(where + message)
         self.path = path
         self.line = line
+        self.options = options_named(message)
 
 
 class LearningError(PcpgError, ValueError):

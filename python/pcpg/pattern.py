@@ -98,6 +98,9 @@ class Pattern:
             return cls(_core.Pattern.load(path))
         except ValueError as exc:
             message = str(exc).removeprefix("load: ").removeprefix("version error: ")
+            kind = file_kind(path)  # a recording or an inspect --json given as a pattern: say so
+            if kind is not None:
+                raise PatternFileError(f"{path}: {kind}") from None
             raise PatternFileError(_version_message(message, path)) from None
 
     @classmethod
@@ -217,6 +220,48 @@ class Pattern:
             f"Pattern(fundamental={self.fundamental:.4f} rad/s ({self.frequency_hz:.3f} Hz, period "
             f"{self.period:.3f} s), channels=[{names}] ({self.n_channels}), components={comps})"
         )
+
+
+def _json_kind(data) -> str | None:
+    """``"pattern"``, ``"inspect"`` (the output of ``pcpg inspect --json``) or None for parsed JSON."""
+    if not isinstance(data, dict):
+        return None
+    if "fundamental_rad_s" in data and "channels" in data and "provenance" in data:
+        return "inspect"
+    if "channels" in data and ("format" in data or "fundamental" in data):
+        return "pattern"
+    return None
+
+
+def file_kind(path) -> str | None:
+    """Why the file at ``path`` is not a pattern, when it is something pcpg knows: a recording
+    (``this is a recording (kinect), not a pattern (learn it first: pcpg learn FILE)``) or the
+    output of ``pcpg inspect --json``; None otherwise (the pattern reader's message then stands)."""
+    from ._files import read_bytes
+
+    try:
+        data = read_bytes(path, "pattern", max_bytes=MAX_PATTERN_BYTES, error=PatternFileError)
+        text = data.decode("utf-8")
+    except (PatternFileError, UnicodeDecodeError):
+        return None
+    try:
+        kind = _json_kind(json.loads(text))
+    except ValueError:
+        kind = None
+    else:
+        if kind == "inspect":
+            described = json.loads(text).get("path")
+            return ("this is the output of pcpg inspect --json (a description of a pattern, not a pattern); give "
+                    "the pattern file itself" + (f", {described}" if isinstance(described, str) else ""))
+        return None
+    from .errors import DemonstrationError
+    from .loaders import detect_format
+
+    try:
+        fmt = detect_format(path, text)
+    except DemonstrationError:
+        return None
+    return f"this is a recording ({fmt}), not a pattern (learn it first: pcpg learn {path})"
 
 
 def _one_line(exc) -> str:

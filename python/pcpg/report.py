@@ -42,7 +42,7 @@ from .cleaning import summary_lines, time_used
 from .retarget import retargeting_line
 
 __all__ = ["write_report", "write_failure_report", "key_numbers", "observations", "held_joints", "period_estimate",
-           "simulated_learning_time",
+           "simulated_learning_time", "pad_placement",
            "plot_overview", "plot_demonstration", "plot_learning", "plot_tracking", "plot_drum", "plot_period",
            "plot_recording"]
 
@@ -473,6 +473,20 @@ def plot_overview(demo, pattern, sim, path, joint: str | None = None, dpi: int =
     return Path(path)
 
 
+def pad_placement(sim) -> str:
+    """How the drum pad of a simulation was placed (:func:`pcpg.sim.place_pad`), in one sentence."""
+    pad = sim.pad
+    c, size = (float(v) for v in pad.center), [float(v) for v in pad.size]
+    cx, cy, _ = c
+    return (f"The pad was placed from the pattern's own stick-tip path, not measured: its top "
+            f"{100 * float(pad.strike_depth):.0f} cm above the higher of the sticks' lowest points (so that each stick "
+            f"strikes that deep into its commanded path), centred between those points ({100 * cx:.1f} cm in front of "
+            f"NAO's torso origin, {100 * cy:+.1f} cm to its left, the top {100 * pad.top:+.1f} cm above it; the "
+            f"origin is 10 cm below the shoulders), {100 * size[0]:.0f} x {100 * size[1]:.0f} cm"
+            + (f", turned {math.degrees(float(pad.roll)):.1f}\u00b0 so that both sticks reach it alike"
+               if abs(float(pad.roll)) > 1e-6 else "") + ".")
+
+
 def simulated_learning_time(result) -> float | None:
     """Simulated seconds of learning, the one number the command line and the report give: the
     rounds' lengths added (repeated suggestion; the progress bar's "in all"), else the pool's
@@ -840,8 +854,9 @@ def observations(learn_result=None, pattern=None, simulation=None, generated=Non
         else:
             notes.append(f"The robot tracks the command within {m['rms_error_deg_worst']:.1f} deg RMS on every joint.")
         if m.get("beyond_max_speed"):
-            notes.append(f"Speed x{m['speed']:g} is beyond what NAO's limits allow for this pattern "
-                         f"(x{m['max_speed_factor']:.2f}).")
+            lim = m.get("limited_by", "?")
+            notes.append(f"Speed x{m['speed']:g} is beyond NAO's {lim} limit for this pattern (feasible up to "
+                         f"x{m['max_speed_factor']:.2f}, {m.get(lim + '_limiting_joint', '?')}).")
         drum = m.get("drum")
         if drum:
             if drum["missed"] or drum["extra"]:
@@ -1036,11 +1051,17 @@ def write_report(directory, *, demonstration=None, learn_result=None, pattern=No
     if notes:
         top.append("<ul class='notes'>" + "".join(f"<li>{html.escape(n)}</li>" for n in notes) + "</ul>")
     top.append("</div>")
+    drumming = simulation is not None and simulation.pad is not None
     if gif.exists():
-        top += ["<div>", "<h2 style='margin-top:0.5em'>NAO drumming (simulated)</h2>",
+        top += ["<div>", "<h2 style='margin-top:0.5em'>"
+                + ("NAO drumming (simulated)" if drumming else "NAO playing the pattern (simulated, free space)")
+                + "</h2>",
                 _figure_html(gif, "animation of the simulated NAO",
-                             "Front and side views of the simulated arms (blue: left, red: right; brown: "
-                             "drumsticks, orange tip: touching the pad)."), "</div>"]
+                             "Front and side views of the simulated arms, in real time (25 frames/s; blue: left, "
+                             "red: right" + ("; brown: drumsticks, orange tip: touching the pad)." if drumming
+                                             else "; no drum, no sticks).")), "</div>"]
+        if drumming:
+            top.insert(-1, f"<p class='pad'>{html.escape(pad_placement(simulation))}</p>")
     top.append("</div>")
     sections.append("\n".join(top))
 

@@ -47,6 +47,21 @@ def detect_format(path, text: str | None = None) -> str:
         text = read_text(p)
     if p.lower().endswith(".bvh"):
         return "bvh"
+    if text.lstrip().startswith("{"):  # a pattern file, or inspect --json, given as a recording
+        import json
+
+        from ..pattern import _json_kind
+
+        try:
+            kind = _json_kind(json.loads(text))
+        except ValueError:
+            kind = None
+        if kind == "pattern":
+            raise DemonstrationError("this is a pattern file, not a recording (pcpg inspect, play and simulate "
+                                     "read patterns; pcpg learn reads recordings)", path=p)
+        if kind == "inspect":
+            raise DemonstrationError("this is the output of pcpg inspect --json (a description of a pattern), "
+                                     "not a recording", path=p)
     first = next(data_lines(text), None)
     if first is None:
         raise DemonstrationError("no data lines", path=p)
@@ -313,7 +328,7 @@ def points_to_demonstration(
         if req not in pts:
             raise DemonstrationError(
                 f"no {req} positions (points found: {', '.join(sorted(pts)) or 'none'}); "
-                "name the joints as in docs/formats.md or pass joint_map",
+                "name the joints as in docs/formats.md or pass joint_map=",
                 path=path,
             )
     if rec.time.size < MIN_FRAMES:
@@ -339,7 +354,7 @@ def points_to_demonstration(
         if r not in pts:
             raise DemonstrationError(
                 f"no {r} positions for the {'mirrored ' if mirror else ''}{arms} arm(s) "
-                f"(points found: {', '.join(sorted(pts))}); pass joint_map or choose arms=",
+                f"(points found: {', '.join(sorted(pts))}); pass joint_map= or choose arms=",
                 path=path,
             )
     report.invalid = {k: int((~v).sum()) for k, v in valid.items()}
@@ -400,7 +415,7 @@ def points_to_demonstration(
     try:
         res = retarget_arms(pts, arms=arms, mirror=mirror, up_axis=up, sides="labels", wrist=wrist)
     except ValueError as exc:
-        raise DemonstrationError(f"cannot retarget: {exc}; pass up_axis=", path=path) from None
+        raise DemonstrationError(f"cannot retarget: {exc}; pass up_axis= (the vertical axis of the file)", path=path) from None
     angles = res.angles
     start, stop = (0, time.size)
     if clean:

@@ -251,7 +251,7 @@ def read_bvh(path, *, joint_map=None, frame_rate=None, units=None, up_axis=None)
 
     if frame_rate is None and not MIN_RATE <= rate <= MAX_RATE:
         raise DemonstrationError(f"Frame Time {data.frame_time:g} s is {rate:.3g} frames per second, outside the "
-                                 f"{MIN_RATE:g}-{MAX_RATE:g} fps pcpg reads; give frame_rate", path=path)
+                                 f"{MIN_RATE:g}-{MAX_RATE:g} fps pcpg reads; give frame_rate=", path=path)
     points = {p: world[n] for n, p in mapping.items()}
     return PointRecording(
         time=np.arange(F) / rate,

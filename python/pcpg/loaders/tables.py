@@ -54,7 +54,7 @@ def _time_axis(header, rows, lines, path, hline, frame_rate, time_units):
         return t, 1, {"time_units": unit}
     if frame_rate is None:
         raise DemonstrationError(
-            f"no time column (first header {header[0]!r} is not one of {', '.join(TIME_NAMES)}) and no frame_rate given",
+            f"no time column (first header {header[0]!r} is not one of {', '.join(TIME_NAMES)}) and no frame_rate= given",
             path=path,
             line=hline,
         )
