@@ -9,9 +9,11 @@ directory.
 """
 
 import argparse
+import sys
 from pathlib import Path
 
 import pcpg
+from pcpg.errors import PcpgError
 
 parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
 parser.add_argument("recording", nargs="?", help="a recording file (default: the built-in demonstration)")
@@ -23,7 +25,10 @@ out.mkdir(parents=True, exist_ok=True)
 
 # 1. a Demonstration: time (s), angles (T, J) in rad, joint names
 if args.recording:
-    demo = pcpg.load_demonstration(args.recording, arms=args.arms)
+    try:  # a file pcpg cannot read: its message names the file and the problem
+        demo = pcpg.load_demonstration(args.recording, arms=args.arms)
+    except PcpgError as exc:
+        sys.exit(f"cannot load the recording: {exc}")
 else:
     demo = pcpg.default_demonstration(seed=0, arms=args.arms)
 print(demo)
@@ -33,8 +38,11 @@ moving = [name for name in demo.joint_names if demo[name].std() > 1e-6]
 demo = demo.select(moving)
 
 # 2. learn: rounds of suggest -> learn -> assess -> re-suggest around adaptive Hopf oscillators
-result = pcpg.learn(demo.time, demo.angles, demo.joint_names, method="rsl",
-                    source={"path": str(demo.source.get("path"))})
+try:  # a recording without a rhythm (or too short for two periods) is refused with the reason
+    result = pcpg.learn(demo.time, demo.angles, demo.joint_names, method="rsl",
+                        source={"path": str(demo.source.get("path"))})
+except PcpgError as exc:
+    sys.exit(f"nothing learned: {exc}")
 for r in result.rounds:
     print(f"round {r['round']}: fundamental {r['fundamental'] / (2 * 3.141592653589793):.3f} Hz, "
           f"error {r['error']:.3f} -- {r['decision']}")

@@ -332,3 +332,22 @@ def test_simulate_says_which_limit_a_speed_is_beyond(a_pattern, tmp_path):
     assert (f"speed x4 is beyond NAO's {m['limited_by']} limit for this pattern (feasible up to "
             f"x{m['max_speed_factor']:.2f}, {m[m['limited_by'] + '_limiting_joint']})") in line
     assert "torque saturated 0.0 %" not in r.stdout or "expect saturated torques" not in r.stdout
+
+
+def test_python_learn_errors_name_the_recording_when_the_source_does(tmp_path):
+    t = np.arange(0, 3, 1 / 30)
+    with pytest.raises(pcpg.errors.LearningError) as info:
+        pcpg.learn(t, np.tanh(t - 1.5), ["LShoulderPitch"], source={"path": "take-7.csv"})
+    assert str(info.value).startswith("take-7.csv: ")
+    with pytest.raises(pcpg.errors.LearningError) as info:  # without a path: the message alone
+        pcpg.learn(t, np.tanh(t - 1.5), ["LShoulderPitch"])
+    assert not str(info.value).startswith("take-7.csv")
+
+
+def test_the_cli_names_the_recording_once(tmp_path):
+    t = np.arange(0, 6, 1 / 30)
+    rec = tmp_path / "still.csv"
+    rec.write_text("time,LShoulderPitch\n" + "\n".join(f"{a:.4f},{np.tanh(a - 3):.5f}" for a in t) + "\n")
+    r = run("learn", rec, "-o", tmp_path / "p.json")
+    error = next(ln for ln in r.stderr.splitlines() if ln.startswith("pcpg learn: error: "))
+    assert r.returncode == 1 and error.count(str(rec)) == 1, error

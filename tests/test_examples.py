@@ -73,3 +73,18 @@ def test_03_simulate(tmp_path):
     for f in ("metrics.json", "robot.gif", "tracking.png", "trajectories.csv"):
         assert (tmp_path / "simulation" / f).stat().st_size > 1000, f
     assert "drum:" in r.stdout
+
+
+def test_01_on_a_recording_without_rhythm_ends_with_the_reason_not_a_traceback(tmp_path):
+    import numpy as np
+
+    t = np.arange(0, 6, 1 / 30)
+    raise_once = 0.3 + 0.8 / (1 + np.exp(-(t - 3) * 3))  # the arm raised once and held up
+    rec = tmp_path / "raise.csv"
+    rec.write_text("time,LShoulderPitch,LElbowRoll\n" + "\n".join(
+        f"{a:.4f},{b:.5f},{-0.5 - 0.2 * b:.5f}" for a, b in zip(t, raise_once)) + "\n")
+    r, _ = run_example("01_learn_from_recording.py", rec, "-o", tmp_path / "out")
+    assert r.returncode == 1
+    assert "Traceback" not in r.stderr
+    assert r.stderr.startswith(f"nothing learned: {rec}: ")  # the learner's reason, naming the file
+    assert not (tmp_path / "out" / "pattern.json").exists()

@@ -648,7 +648,10 @@ def cmd_learn(args, console: Console) -> int:
             hint = " (a short or irregular recording may still be learned with --method afs or --method fourier)"
         if report_dir is not None:  # the report explains the demonstration and why it was not learned
             _failure_report(report_dir, demo, f"{exc}{hint}", args, console)
-        raise type(exc)(f"{args.recording}: {exc}{hint}") from None
+        message = str(exc)
+        if not message.startswith(f"{args.recording}: ") and not message.startswith(f"{demo.source.get('path')}: "):
+            message = f"{args.recording}: {message}"
+        raise type(exc)(f"{message}{hint}") from None
     console.detail(f"options: {json.dumps(result.options, default=str)}")
     html = None
     with atomic_file(out) as tmp:  # the pattern and the report are written both, or neither

@@ -212,6 +212,26 @@ def _check_options(band, gains, dt, record_interval, seed, oscillators, learn_ti
 
 
 
+def _names_the_recording(func):
+    """A :class:`LearningError` of ``func`` names the recording when ``source`` says which (its
+    ``path``), as the loaders' errors do."""
+    import functools
+
+    @functools.wraps(func)
+    def wrapper(*args, **kwargs):
+        try:
+            return func(*args, **kwargs)
+        except LearningError as exc:
+            source = kwargs.get("source")
+            where = source.get("path") if isinstance(source, dict) else None
+            if where and not str(exc).startswith(f"{where}: "):
+                raise type(exc)(f"{where}: {exc}") from None
+            raise
+
+    return wrapper
+
+
+@_names_the_recording
 def learn(
     time,
     signals,
