@@ -13,6 +13,8 @@ Pictures (file names in the output directory):
                            oscillators and fundamental round by round
 ``fig_tracking.png``       the robot's commanded against its simulated joint angles
 ``fig_drum.png``           the drum hits of both sticks against the beat, and their timing error
+``fig_retargeting.png``   the person's skeleton next to NAO's retargeted arms at a few instants,
+                           and per joint the share of frames at a limit
 ``fig_period.png``         the recording's autocorrelation with the period estimate that starts
                            round 0 of repeated suggestion learning (and the learned period)
 ``report.json``            the key numbers of the report's table
@@ -42,7 +44,7 @@ from .cleaning import summary_lines, time_used
 from .retarget import retargeting_line
 
 __all__ = ["write_report", "write_failure_report", "key_numbers", "observations", "held_joints", "period_estimate",
-           "simulated_learning_time", "pad_placement",
+           "simulated_learning_time", "pad_placement", "retargeting_poses", "plot_retargeting", "demo_label",
            "plot_overview", "plot_demonstration", "plot_learning", "plot_tracking", "plot_drum", "plot_period",
            "plot_recording"]
 
@@ -58,6 +60,14 @@ def _figure(width: float, height: float, dpi: int = 100):
     fig = Figure(figsize=(width, height), dpi=dpi)
     FigureCanvasAgg(fig)
     return fig
+
+
+def demo_label(demo) -> str:
+    """What the pictures call a demonstration: "generated demonstration" when it was generated
+    (its source says so: the built-in drummer), else "human demonstration"."""
+    source = getattr(demo, "source", None) or {}
+    generated = bool(source.get("generated"))
+    return "generated demonstration" if generated else "human demonstration"
 
 
 def _side_color(name: str) -> str:
@@ -135,7 +145,7 @@ def plot_demonstration(demo, pattern, path, periods: float = 6.0, max_window: fl
     for j, name in enumerate(names):
         c = pattern.channel_names.index(name)
         ax = axes[pos[name]]
-        ax.plot(t, np.degrees(x[:, j]), "o", color=_DEMO, ms=2.5, alpha=0.55, label="demonstration (retargeted)")
+        ax.plot(t, np.degrees(x[:, j]), "o", color=_DEMO, ms=2.5, alpha=0.55, label=f"{demo_label(demo)} (retargeted)")
         ax.plot(tt, np.degrees(q[:, c]), "-", color=_side_color(name), lw=1.6, label="learned pattern")
         rms = float(np.degrees(np.sqrt(np.mean((qd[:, c] - x[:, j]) ** 2))))
         title = f"{name}   RMS difference {rms:.2f} deg"
@@ -441,7 +451,7 @@ def plot_overview(demo, pattern, sim, path, joint: str | None = None, dpi: int =
     t, x = demo.time[m], demo[joint][m]
     phi0 = align_pattern(pattern, t, x[:, None], [c])
     tt = np.linspace(t[0], t[-1], 400)
-    a1.plot(t, np.degrees(x), "o", color=_DEMO, ms=3, alpha=0.6, label="human demonstration")
+    a1.plot(t, np.degrees(x), "o", color=_DEMO, ms=3, alpha=0.6, label=demo_label(demo))
     a1.plot(tt, np.degrees(pattern.sample(tt, phi0)[:, c]), color=_side_color(joint), lw=1.8, label="learned pattern")
     a1.set_title(f"{joint}: demonstration vs learned ({pattern.frequency_hz:.2f} Hz)", fontsize=10)
     a1.set_xlabel("time (s)", fontsize=8)
@@ -499,6 +509,139 @@ def simulated_learning_time(result) -> float | None:
         return float(options["learn_time"])
     t = np.asarray(getattr(result.history, "time", ()), float)
     return float(t[-1]) if t.size and np.isfinite(t[-1]) and t[-1] > 0 else None
+
+
+_ARM_CHAIN = ("Shoulder", "Elbow", "Wrist", "Hand")
+
+
+def retargeting_poses(demo, recording=None, times=None, count: int = 4):
+    """The person's skeleton and NAO's arms at ``count`` instants of a demonstration (``times``, s
+    of the demonstration; default spread over its middle), for the retargeting check.
+
+    The person's points are read again from the recording (``recording``, default the source's
+    path), taken in the torso frame the retargeting used (x forward, y left, z up, origin between
+    the shoulders), scaled to NAO's shoulder width and mirrored when the robot mirrors the person;
+    NAO's are :func:`pcpg.retarget.arm_forward_kinematics` of the demonstration's angles at NAO's
+    segment lengths. Returns ``(times, human, robot)`` (lists of ``{point: (3,) array}``), or None
+    when the demonstration was not retargeted from points (an angle table) or the recording is gone.
+    """
+    from . import nao
+    from .loaders import load_points
+    from .retarget import _swap_sides, arm_forward_kinematics, torso_frames
+
+    src = demo.source or {}
+    fmt = src.get("format")
+    path = recording or src.get("path")
+    if fmt in (None, "angles") or not path or not os.path.isfile(str(path)):
+        return None
+    try:
+        rec = load_points(path, fmt, frame_rate=src.get("frame_rate") if fmt == "msr3d" else None,
+                          units=src.get("units"), up_axis=src.get("up_axis"))
+    except Exception:  # noqa: BLE001 - the check is left out, the rest of the report stands
+        return None
+    seg = (demo.cleaning or {}).get("segment") or (0.0, 0.0)
+    if times is None:
+        mid, span = 0.5 * demo.duration, min(demo.duration, 2.0)
+        times = mid - 0.5 * span + span * (np.arange(count) + 0.5) / count
+    width = 2 * nao.SHOULDER_OFFSET[1]
+    human, robot = [], []
+    for t in times:
+        f = int(np.argmin(np.abs(rec.time - (float(seg[0]) + float(t)))))
+        pts = {k: np.asarray(v[f], float)[None, :] for k, v in rec.points.items()}
+        if src.get("sides_swapped"):
+            pts = _swap_sides(pts)
+        try:
+            R, _ = torso_frames(pts, src.get("up_axis"))
+        except ValueError:
+            return None
+        top = 0.5 * (pts["LShoulder"] + pts["RShoulder"])
+        scale = width / max(float(np.linalg.norm(pts["LShoulder"] - pts["RShoulder"])), 1e-12)
+        local = {k: scale * ((v - top) @ R[0])[0] for k, v in pts.items()}
+        if src.get("mirror"):
+            local = _swap_sides({k: v * np.array([1.0, -1.0, 1.0]) for k, v in local.items()})
+        human.append(local)
+        k = int(np.argmin(np.abs(demo.time - float(t))))
+        arms = {}
+        for side, y in (("L", width / 2), ("R", -width / 2)):
+            names = [f"{side}ShoulderPitch", f"{side}ShoulderRoll", f"{side}ElbowYaw", f"{side}ElbowRoll"]
+            if all(n in demo.joint_names for n in names):
+                a = np.array([[demo.angles[k, demo.joint_names.index(n)] for n in names]])
+                fk = arm_forward_kinematics(a, side, shoulder=(0.0, y, 0.0), upper_length=nao.UPPER_ARM_LENGTH,
+                                            fore_length=nao.LOWER_ARM_LENGTH, hand_length=nao.HAND_OFFSET_X)
+                arms.update({side + p: fk[p][0] for p in _ARM_CHAIN})
+        robot.append(arms)
+    return list(map(float, times)), human, robot
+
+
+def plot_retargeting(demo, path, recording=None, times=None, count: int = 4):
+    """The retargeting check: at ``count`` instants, the person's skeleton (top row) next to NAO's
+    arms in the retargeted pose (bottom row), seen from the front (the robot's left on the right of
+    each panel, as when facing it); beside them, per joint, the share of frames the retargeting held
+    at a NAO limit and how far past it the person went. None (nothing drawn) without the skeleton
+    (see :func:`retargeting_poses`); else the path."""
+    poses = retargeting_poses(demo, recording, times, count)
+    if poses is None:
+        return None
+    times, human, robot = poses
+    n = len(times)
+    fig = _figure(13, 5.6)
+    gs = fig.add_gridspec(2, n + 2, width_ratios=[1.0] * n + [0.15, 1.5], hspace=0.28, wspace=0.08)
+    extent = [abs(float(v)) for pose in human + robot for p in pose.values() for v in p[1:]]
+    lim = 1.1 * max(extent + [0.15])
+    label = demo_label(demo).replace(" demonstration", "")
+    for col in range(n):
+        for row, (pts, who) in enumerate(((human[col], f"{label} (scaled)"), (robot[col], "NAO"))):
+            ax = fig.add_subplot(gs[row, col])
+            for side, color in (("L", _LEFT), ("R", _RIGHT)):
+                chain = [pts[side + p] for p in _ARM_CHAIN if side + p in pts]
+                if len(chain) >= 2:
+                    c = np.array(chain)
+                    ax.plot(c[:, 1], c[:, 2], "-o", color=color, lw=2.5, ms=3)
+            if "LShoulder" in pts and "RShoulder" in pts:
+                ax.plot([pts["LShoulder"][1], pts["RShoulder"][1]], [pts["LShoulder"][2], pts["RShoulder"][2]],
+                        "-", color="0.4", lw=2)
+            low = pts.get("Hips", pts.get("Spine"))
+            if low is not None:
+                ax.plot([0.0, low[1]], [0.0, low[2]], "-", color="0.4", lw=2)
+            if "Head" in pts:
+                ax.plot([pts["Head"][1]], [pts["Head"][2]], "o", color="0.4", ms=8)
+            if who == "NAO":
+                ax.plot([0.0, 0.0], [0.0, -0.1], "-", color="0.4", lw=2)  # torso, to NAO's origin
+                ax.plot([0.0], [0.09], "o", color="0.4", ms=8)
+            ax.set_xlim(-lim, lim)  # y to the right: facing the robot, its left on the right of the panel
+            ax.set_ylim(-lim, 0.8 * lim)
+            ax.set_aspect("equal")
+            ax.set_xticks([])
+            ax.set_yticks([])
+            if row == 0:
+                ax.set_title(f"t = {times[col]:.2f} s", fontsize=9)
+            if col == 0:
+                ax.set_ylabel(who, fontsize=9)
+    ab = fig.add_subplot(gs[:, n + 1])
+    share = (demo.cleaning or {}).get("at_limit") or {}
+    excess = (demo.cleaning or {}).get("max_excess_deg") or {}
+    names = [j for j in demo.joint_names if j in share]
+    y = np.arange(len(names))[::-1]
+    values = [100 * float(share[j]) for j in names]
+    ab.barh(y, values, color=[_side_color(j) for j in names], alpha=0.8)
+    for yy, v, j in zip(y, values, names):
+        if v > 0:
+            ab.text(v + 1, yy, f"{v:.0f} %, up to {float(excess.get(j, 0.0)):.0f}\u00b0 past", va="center",
+                    fontsize=7)
+    if not any(values):
+        ab.text(50, len(names) / 2, "no joint at a limit", ha="center", va="center", fontsize=9, color="0.3")
+    ab.set_yticks(y)
+    ab.set_yticklabels(names, fontsize=7)
+    ab.set_xlim(0, max(100.0, max(values or [0.0]) * 1.4))
+    ab.set_xlabel("frames at a NAO limit (%)", fontsize=8)
+    ab.tick_params(axis="x", labelsize=7)
+    ab.set_title("held at a limit by the retargeting", fontsize=9)
+    ab.grid(axis="x", alpha=0.25)
+    fig.suptitle(f"Retargeting check: the {demo_label(demo)} and NAO's arms at {n} instants (front view, "
+                 "facing the person and the robot; blue: left arm, red: right arm)", fontsize=11, x=0.02, ha="left")
+    fig.subplots_adjust(left=0.04, right=0.98, top=0.86, bottom=0.09)
+    _save_figure(fig, path)
+    return Path(path)
 
 
 def held_joints(demo, tol: float = 1e-6) -> list[str]:
@@ -651,7 +794,7 @@ def plot_recording(demo, path, held: Sequence[str] | None = None, estimate=None)
             ax.axvspan(start - trim0, start, color="0.88", lw=0, label="trimmed by the loader")
         if trim1 > 0:
             ax.axvspan(t[-1], t[-1] + trim1, color="0.88", lw=0, label="trimmed by the loader" if trim0 <= 0 else None)
-        ax.plot(t, x, "-", color=_side_color(name), lw=1.2, label="kept: cleaned, retargeted")
+        ax.plot(t, x, "-", color=_side_color(name), lw=1.2, label=f"{demo_label(demo)}, kept: cleaned, retargeted")
         title = f"{name}   range {float(np.ptp(x)):.1f} deg"
         if clipped.get(name):
             title += f", {int(clipped[name])} samples clipped to NAO's limits"
@@ -1029,6 +1172,12 @@ def write_report(directory, *, demonstration=None, learn_result=None, pattern=No
         if estimate is not None:
             figures["period"] = plot_period(estimate, d / "fig_period.png", names, band=band,
                                             learned_period=pattern.period, held=held)
+    if demonstration is not None:
+        rec_path = d / recording if recording else None
+        check = plot_retargeting(demonstration, d / "fig_retargeting.png",
+                                 recording=rec_path if rec_path is not None and rec_path.is_file() else None)
+        if check is not None:
+            figures["retargeting"] = check
     if learn_result is not None:
         figures["learning"] = plot_learning(learn_result, d / "fig_learning.png")
     if demonstration is not None and pattern is not None and simulation is not None and simulation.pad is not None:
@@ -1072,6 +1221,14 @@ def write_report(directory, *, demonstration=None, learn_result=None, pattern=No
             "pattern, played at its learned frequency from the phase that matches best. A constant lag "
             "would show a frequency error; a different shape, a missed harmonic."
             + (f" Held (constant in the demonstration, not shown): {html.escape(', '.join(held))}." if held else "")))
+    if "retargeting" in figures:
+        sections.append("<h2>Retargeting check</h2>" + _figure_html(
+            figures["retargeting"], "the person's skeleton next to NAO's retargeted arms",
+            "Top: the recorded skeleton at a few instants, in the torso frame the retargeting uses, scaled to "
+            "NAO's shoulder width. Bottom: NAO's arms in the joint angles the retargeting gave (NAO's own segment "
+            "lengths; WristYaw does not move these points). Arms that point the same way were reproduced; a "
+            "difference shows a joint at one of NAO's limits (right: how often, and how far the person went "
+            "past it) or an angle the points do not determine."))
     if "period" in figures:
         rsl = (learn_result.options.get("method") if learn_result is not None and isinstance(learn_result.options, Mapping)
                else (pattern.provenance or {}).get("method")) == "rsl"
