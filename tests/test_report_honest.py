@@ -96,3 +96,11 @@ def test_legends_say_generated_demonstration_when_it_was(monkeypatch, tmp_path):
     assert report.demo_label(demo) == "generated demonstration"
     human = pcpg.Demonstration(demo.time, demo.angles, demo.joint_names, {"format": "kinect"}, demo.cleaning)
     assert report.demo_label(human) == "human demonstration"
+
+
+def test_a_hand_made_demonstration_keeps_its_duration_in_the_table():
+    t = np.arange(0, 12, 1 / 50)
+    demo = pcpg.Demonstration(t, np.sin(2 * np.pi * t)[:, None], ("LShoulderPitch",), {}, {})
+    rows = {what: (text, value) for _, what, text, value in report.key_numbers(demo)}
+    assert rows["duration used"][0].startswith(f"{demo.duration:.1f} s;")
+    assert "time recorded and cut" not in rows and "gaps filled" not in rows

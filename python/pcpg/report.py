@@ -855,12 +855,14 @@ def key_numbers(demonstration=None, learn_result=None, pattern=None, simulation=
         d = demonstration
         add("demonstration", "recording", str(d.source.get("path", "?")).split(os.sep)[-1] +
             f" ({d.source.get('format', '?')})", d.source.get("path"))
-        cleaned = summary_lines(d.cleaning, d.joint_names)  # the lines pcpg learn prints
-        add("demonstration", "duration used", cleaned[0].split(": ", 1)[1] + f"; {d.n_frames} frames at "
-            f"{d.sample_rate:.1f} Hz", d.duration)
-        add("demonstration", "time recorded and cut", _time_text(d.cleaning), time_used(d.cleaning))
+        loaded = bool((d.cleaning or {}).get("segment"))  # a loader's record, not a hand-made Demonstration
+        cleaned = summary_lines(d.cleaning, d.joint_names) if loaded else None  # the lines pcpg learn prints
+        used = cleaned[0].split(": ", 1)[1] if loaded else f"{d.duration:.1f} s"
+        add("demonstration", "duration used", used + f"; {d.n_frames} frames at {d.sample_rate:.1f} Hz", d.duration)
+        if loaded:
+            add("demonstration", "time recorded and cut", _time_text(d.cleaning), time_used(d.cleaning))
         add("demonstration", "joints", f"{len(d.joint_names)}: " + ", ".join(d.joint_names), list(d.joint_names))
-        if d.cleaning:
+        if loaded:
             lp = d.cleaning.get("lowpass_hz")
             add("demonstration", "gaps filled", cleaned[1].split(": ", 1)[1], d.cleaning.get("filled_total", 0))
             add("demonstration", "low-pass", f"{float(lp):g} Hz, zero-phase" if _finite(lp) else "none", lp)
