@@ -437,6 +437,7 @@ def test_rounds_table_full_wraps_long_decisions_under_their_column():
     body = [ln for ln in lines[1:] if ln[:column].strip() == "" or ln.lstrip().startswith("0 ")]
     assert len(body) > 1 and all(len(ln) <= 100 for ln in lines)
     assert " ".join(ln[column:] for ln in body) == decision
+    assert "+N suggested" not in " ".join(lines)  # no legend of short forms under full decisions
 
 
 LONG_DECISIONS = [

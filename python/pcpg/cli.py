@@ -447,9 +447,11 @@ _DECISION_SHORT = (
 _ROUNDS_LEGEND = (
     "* the round whose pattern is kept; oscillators: started -> kept; error: RMS over one cycle / standard "
     "deviation, against the mean of the last five periods (stops the rounds); loop error: the same against every "
-    "period of the loop (picks the kept round on a steady beat); +N suggested: oscillators added where the "
-    "residual holds energy; N retuned: restarted at their harmonic; spliced: the loop cut at whole periods; "
-    "tol.: the tolerance (the decisions in full: pcpg inspect --verbose, and the report)")
+    "period of the loop (picks the kept round on a steady beat)")
+_SHORT_LEGEND = (
+    "; +N suggested: oscillators added where the residual holds energy; N retuned: restarted at their harmonic; "
+    "spliced: the loop cut at whole periods; tol.: the tolerance (the decisions in full: pcpg inspect --verbose, "
+    "and the report)")
 
 
 def short_decision(decision: str) -> str:
@@ -513,8 +515,8 @@ def rounds_table(rounds: Sequence[dict], width: int | None = None, full: bool = 
         lines.append("  ".join(c if k == last else c.rjust(widths[k])
                                for k, c in enumerate((*row[:last], parts[0]))))
         lines.extend(" " * indent + more for more in parts[1:])
-    lines.extend(textwrap.wrap(_ROUNDS_LEGEND if any(r.get("best") for r in rounds)
-                               else _ROUNDS_LEGEND.split("; ", 1)[1], max(40, width - 1)))
+    legend = _ROUNDS_LEGEND if any(r.get("best") for r in rounds) else _ROUNDS_LEGEND.split("; ", 1)[1]
+    lines.extend(textwrap.wrap(legend + ("" if full else _SHORT_LEGEND), max(40, width - 1)))
     return "\n".join(lines)
 
 
