@@ -973,6 +973,10 @@ def cmd_demo(args, console: Console) -> int:
         step(2, f"cleaned and retargeted onto NAO's arms: {demo.n_frames} frames, {demo.duration:.1f} s at "
                 f"{demo.sample_rate:.1f} Hz; {len(moving)} joints move"
                 + (f" ({', '.join(held)} held: a skeleton cannot see it)" if held else ""))
+        from .cleaning import summary_lines
+
+        for line in summary_lines(demo.cleaning, demo.joint_names):  # what cleaning cut and filled
+            console.info("      " + line)
         t = time.perf_counter()
         step(3, "learning (repeated suggestion) ...")
         result = _learn(learned_demo, "rsl", console)
