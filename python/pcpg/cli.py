@@ -306,6 +306,64 @@ def _check_output_file(path: Path) -> None:
     check_output_file(path)
 
 
+#: The loader options ``pcpg learn`` and ``learn-batch`` offer as flags (keyword of
+#: :func:`pcpg.load_demonstration` -> flag); messages that name the keyword name the flag instead.
+LOADER_FLAGS = {"format": "--format", "arms": "--arms", "mirror": "--mirror", "frame_rate": "--frame-rate",
+                "up_axis": "--up-axis", "units": "--units", "min_confidence": "--min-confidence",
+                "angle_units": "--angle-units", "time_units": "--time-units"}
+
+
+def cli_message(message: str) -> str:
+    """A loader's message for the command line: ``frame_rate=`` becomes ``--frame-rate``; an option
+    without a flag (``joint_map=``) is marked as one of the Python interface."""
+    import re
+
+    from .errors import LOADER_OPTIONS
+
+    def flag(m):
+        name, eq = m.group(1), m.group(2)
+        if name in LOADER_FLAGS:
+            return LOADER_FLAGS[name] + ("" if eq == "=" else eq)
+        return f"{name}= of pcpg.load_demonstration (Python; no flag)" if eq == "=" else m.group(0)
+
+    return re.sub(r"\b(" + "|".join(LOADER_OPTIONS) + r")(=|\b(?= must))", flag, str(message))
+
+
+def add_loader_arguments(p: argparse.ArgumentParser) -> None:
+    """The loader options every command that reads recordings offers (besides --format, --arms,
+    --mirror): see :func:`pcpg.load_demonstration` and docs/formats.md."""
+    g = p.add_argument_group("reading the recording (see docs/formats.md)")
+    g.add_argument("--frame-rate", type=_positive(), metavar="HZ",
+                   help="frame rate of a file without timestamps (MSR: 15 by default), or a BVH Frame Time override")
+    g.add_argument("--up-axis", metavar="AXIS", help="vertical axis of the file (y, +z, -y ...) when it has neither "
+                                                     "hips nor spine (default: y up)")
+    g.add_argument("--units", choices=("m", "cm", "mm"), help="position unit (default: detected from the shoulder width)")
+    g.add_argument("--min-confidence", type=_fraction, metavar="X",
+                   help="a point tracked with a lower confidence counts as missing (default: 0.5)")
+    g.add_argument("--angle-units", choices=("rad", "deg"), help="unit of an angle table (default: rad)")
+    g.add_argument("--time-units", choices=("s", "ms", "us"), help="unit of the timestamps (default: detected)")
+
+
+def loader_options(args) -> dict:
+    """Keyword options of :func:`pcpg.load_demonstration` from the flags of :func:`add_loader_arguments`."""
+    out = {}
+    for name in ("frame_rate", "up_axis", "units", "min_confidence", "angle_units", "time_units"):
+        value = getattr(args, name, None)
+        if value is not None:
+            out[name] = value
+    return out
+
+
+def _fraction(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not 0.0 <= value <= 1.0:
+        raise argparse.ArgumentTypeError(f"must lie in [0, 1], got {text}")
+    return value
+
+
 def _load_pattern(path: str):
     from .pattern import Pattern
 
@@ -368,11 +426,51 @@ def _mark_best(rounds: Sequence[dict], best: int | None) -> list[dict]:
     return [dict(r, best=_round_value(r, "round", "index", default=i) == best) for i, r in enumerate(rounds)]
 
 
-def rounds_table(rounds: Sequence[dict], width: int | None = None) -> str:
-    """The repeated suggestion rounds as a text table; the decisions wrap to ``width`` columns
-    (default: the terminal's, at least 40 for the decision), continued under their column."""
+#: Short forms of the learner's decisions (regular expression, replacement), for a table that
+#: fits a terminal line; the legend under the table says what the short forms stand for.
+_DECISION_SHORT = (
+    (r"^next round: ?", "next: "),
+    (r"first estimate of the fundamental ([\d.]+) Hz", r"estimate \1 Hz"),
+    (r"fundamental moved to ([\d.]+) Hz", r"moved to \1 Hz"),
+    (r"error [\d.]+ above tolerance", "above tol."),
+    (r"error ([\d.]+) <= tolerance with a stable fundamental", r"within tol., stable"),
+    (r"(\d+) oscillator\(s\) suggested where the residual holds energy", r"+\1 suggested"),
+    (r"(\d+) oscillator\(s\) merged into another at the same frequency", r"\1 merged"),
+    (r"(\d+) oscillator\(s\) restarted at their harmonic of the fundamental", r"\1 retuned"),
+    (r"the beat is steady \(phase within ([\d.]+) rad of it\): back to the demonstration itself", "steady beat"),
+    (r"tempo drifts \(phase up to ([\d.]+) rad off a steady beat\): demonstration resampled to its mean tempo",
+     r"tempo drift \1 rad: resampled"),
+    (r"loop spliced at a whole number of periods", "spliced"),
+    (r"round budget spent \((\d+) rounds\)", r"budget of \1 rounds spent"),
+    (r";\s*", ", "),
+)
+_ROUNDS_LEGEND = (
+    "* the round whose pattern is kept; oscillators: started -> kept; error: RMS over one cycle / standard "
+    "deviation, against the mean of the last five periods (stops the rounds); loop error: the same against every "
+    "period of the loop (picks the kept round on a steady beat)")
+_SHORT_LEGEND = (
+    "; +N suggested: oscillators added where the residual holds energy; N retuned: restarted at their harmonic; "
+    "spliced: the loop cut at whole periods; tol.: the tolerance (the decisions in full: pcpg inspect --verbose, "
+    "and the report)")
+
+
+def short_decision(decision: str) -> str:
+    """A learner's decision in the short form of the rounds table (see :data:`_DECISION_SHORT`)."""
+    import re
+
+    text = str(decision).strip()
+    for pattern, repl in _DECISION_SHORT:
+        text = re.sub(pattern, repl, text)
+    return text.rstrip(", ")
+
+
+def rounds_table(rounds: Sequence[dict], width: int | None = None, full: bool = False) -> str:
+    """The repeated suggestion rounds as a text table, a line per round, that fits ``width``
+    columns (default: the terminal's): the decisions in short form (:func:`short_decision`),
+    cut with "..." when still too long, and the legend once under the table. ``full``: the
+    decisions as the learner wrote them, wrapped under their column (the report's table)."""
     head = ("round", "oscillators", "fundamental", "error", "loop error", "decision")
-    last = len(head) - 1  # the decision, which wraps
+    last = len(head) - 1  # the decision
 
     def number(value):
         value = _finite(value)
@@ -384,31 +482,41 @@ def rounds_table(rounds: Sequence[dict], width: int | None = None) -> str:
         osc = _oscillator_text(_round_value(r, "oscillators", "n_oscillators", "start_frequencies"))
         if "frequencies" in r:
             osc += f" -> {_oscillator_text(r['frequencies']).split(' ')[0]}"
+        decision = _one_line(str(_round_value(r, "decision", default=""))) if _round_value(r, "decision") else ""
         rows.append((
             str(_round_value(r, "round", "index", default=i)) + ("*" if r.get("best") else ""),
             osc,
             _fmt_hz(_finite(w)) if _finite(w) else "none",
             number(_round_value(r, "error", "waveform_error")),
             number(r.get("loop_error")),
-            str(_round_value(r, "decision", default="")),
+            decision if full else short_decision(decision),
         ))
-    widths = [max(len(h), *(len(row[k]) for row in rows)) if rows else len(h) for k, h in enumerate(head)]
-    lines = ["  ".join(h if k == last else h.rjust(widths[k]) for k, h in enumerate(head))]
-    indent = sum(widths[:last]) + 2 * last
     if width is None:
         width = shutil.get_terminal_size((100, 24)).columns
-    room = max(40, width - indent)
+
+    def layout(head, rows):
+        widths = [max(len(h), *(len(row[k]) for row in rows)) if rows else len(h) for k, h in enumerate(head)]
+        return widths, sum(widths[:last]) + 2 * last
+
+    widths, indent = layout(head, rows)
+    if not full and width - indent - 1 < 24:  # a narrow terminal: short headers, oscillators as started -> kept
+        head = ("#", "osc.", "fundamental", "error", "loop", "decision")
+        rows = [(r[0], r[1].split(" ")[0] + (" -> " + r[1].split(" -> ")[1] if " -> " in r[1] else ""), *r[2:])
+                for r in rows]
+        widths, indent = layout(head, rows)
+    lines = ["  ".join(h if k == last else h.rjust(widths[k]) for k, h in enumerate(head))]
+    room = max(12, width - indent - 1)  # the last column of a terminal wraps: leave it free
     for row in rows:
-        decision = textwrap.wrap(row[last], room, break_long_words=False, break_on_hyphens=False) or [""]
+        decision = row[last]
+        if full:
+            parts = textwrap.wrap(decision, max(40, room), break_long_words=False, break_on_hyphens=False) or [""]
+        else:
+            parts = [decision if len(decision) <= room else decision[:max(0, room - 3)].rstrip(" ,") + "..."]
         lines.append("  ".join(c if k == last else c.rjust(widths[k])
-                               for k, c in enumerate((*row[:last], decision[0]))))
-        lines.extend(" " * indent + more for more in decision[1:])
-    if any(r.get("best") for r in rounds):
-        lines.extend(textwrap.wrap(
-            "(* the round whose pattern is kept; oscillators: started -> kept; error: RMS over one cycle / "
-            "standard deviation, against the mean "
-            "of the last five periods, decides when to stop; loop error: the same against the mean of every "
-            "period of the loop, chooses the kept round on a steady beat)", max(40, width)))
+                               for k, c in enumerate((*row[:last], parts[0]))))
+        lines.extend(" " * indent + more for more in parts[1:])
+    legend = _ROUNDS_LEGEND if any(r.get("best") for r in rounds) else _ROUNDS_LEGEND.split("; ", 1)[1]
+    lines.extend(textwrap.wrap(legend + ("" if full else _SHORT_LEGEND), max(40, width - 1)))
     return "\n".join(lines)
 
 
@@ -434,16 +542,62 @@ def _describe_demo(demo) -> str:
             f"{len(demo.joint_names)} joints: {', '.join(demo.joint_names)}")
 
 
-def _learn_summary(result) -> str:
+def _held(demo, names: Sequence[str]) -> tuple[list[str], str]:
+    """The joints of ``names`` that are constant in ``demo`` and ``LWristYaw, RWristYaw held at 0``
+    (the angle they hold, deg); ([], "") when none is."""
+    import numpy as np
+
+    from .report import held_joints
+
+    held = [n for n in held_joints(demo) if n in names]
+    if not held:
+        return [], ""
+    values = {n: float(np.degrees(demo.angles[0, demo.joint_names.index(n)])) for n in held}
+    if all(abs(v) < 0.05 for v in values.values()):
+        return held, f"{', '.join(held)} held at 0"
+    return held, ", ".join(f"{n} held at {v:.1f}\u00b0" for n, v in values.items())
+
+
+def _waveform_error(pattern, demo) -> float | None:
+    """:func:`pcpg.metrics.waveform_error` of ``pattern`` against the demonstration it was learned
+    from (the same measure for every method); None when the recording is shorter than a period."""
+    from .errors import LearningError
+    from .metrics import waveform_error
+
+    try:
+        idx = [demo.joint_names.index(n) for n in pattern.channel_names]
+        return float(waveform_error(pattern, demo.time, demo.angles[:, idx]))
+    except (LearningError, ValueError):
+        return None
+
+
+def _learn_summary(result, demo=None, error=None) -> str:
+    """The one line of a learned pattern: joints learned (and held), fundamental, components,
+    rounds, waveform error (``error``: :func:`_waveform_error`, beside the kept round's), simulated
+    and wall time."""
+    from .report import simulated_learning_time
+
     p = result.pattern
     comps = sum(len(p.components(i)) for i in range(p.n_channels))
-    text = (f"learned {p.n_channels} joint{'s' if p.n_channels != 1 else ''}: fundamental {p.fundamental:.4f} rad/s ({p.frequency_hz:.3f} Hz, "
+    held, held_text = _held(demo, p.channel_names) if demo is not None else ([], "")
+    n = p.n_channels - len(held)
+    text = (f"learned {n} joint{'s' if n != 1 else ''}" + (f" ({held_text})" if held_text else "")
+            + f": fundamental {p.fundamental:.4f} rad/s ({p.frequency_hz:.3f} Hz, "
             f"period {p.period:.3f} s), {comps} components")
     if result.rounds:
-        err = _round_value(_final_round(result.rounds), "error")
         text += f", {len(result.rounds)} rounds"
-        if err is not None:
-            text += f", waveform error {float(err):.4f}"
+        kept = _finite(_round_value(_final_round(result.rounds), "error"))
+    else:
+        kept = None
+    if error is not None:
+        text += f", waveform error {float(error):.4f} over the recording"
+        if kept is not None:
+            text += f" ({kept:.4f} over its last five periods, the rounds' measure)"
+    elif kept is not None:
+        text += f", waveform error {kept:.4f}"
+    sim_t = simulated_learning_time(result)
+    if sim_t:
+        text += f", {sim_t:.0f} s of simulated learning"
     return text + f", {result.wall_time:.1f} s"
 
 
@@ -461,10 +615,15 @@ def cmd_learn(args, console: Console) -> int:
         raise _UserError(f"-o {out}: the directory {out.parent} does not exist")
     _check_output_file(out)
     report_dir = check_output_directory(args.report) if args.report else None
-    demo = load_demonstration(args.recording, format=args.format, arms=args.arms, mirror=args.mirror)
+    demo = load_demonstration(args.recording, format=args.format, arms=args.arms, mirror=args.mirror,
+                              **loader_options(args))
     if args.joints:
         demo = demo.select(_expand_joints(args.joints, demo.joint_names))
     console.info(f"{args.recording}: {_describe_demo(demo)}")
+    from .cleaning import summary_lines
+
+    for line in summary_lines(demo.cleaning, demo.joint_names):  # what cleaning cut, filled, clipped
+        console.info("  " + line)
     console.detail(f"cleaning: {json.dumps(demo.cleaning, default=str)}")
     from .errors import LearningError, NoRhythmError
 
@@ -491,7 +650,10 @@ def cmd_learn(args, console: Console) -> int:
             hint = " (a short or irregular recording may still be learned with --method afs or --method fourier)"
         if report_dir is not None:  # the report explains the demonstration and why it was not learned
             _failure_report(report_dir, demo, f"{exc}{hint}", args, console)
-        raise type(exc)(f"{args.recording}: {exc}{hint}") from None
+        message = str(exc)
+        if not message.startswith(f"{args.recording}: ") and not message.startswith(f"{demo.source.get('path')}: "):
+            message = f"{args.recording}: {message}"
+        raise type(exc)(f"{message}{hint}") from None
     console.detail(f"options: {json.dumps(result.options, default=str)}")
     from .preflight import learned_pattern_sweep, learned_pattern_warning
 
@@ -508,7 +670,7 @@ def cmd_learn(args, console: Console) -> int:
                                             self_collision=collision)
     if result.rounds:
         console.result(rounds_table(result.rounds))
-    console.result(_learn_summary(result))
+    console.result(_learn_summary(result, demo, _waveform_error(result.pattern, demo)))
     from .retarget import retargeting_line  # what retargeting left: Cartesian error, joints at a limit
 
     if (line := retargeting_line(demo.cleaning, demo.joint_names)) is not None:
@@ -619,7 +781,7 @@ def cmd_inspect(args, console: Console) -> int:
         if console.verbose:
             lines.append("")
             prov = pattern.provenance
-            lines.append(rounds_table(_mark_best(_rounds_of(prov), prov.get("best_round"))))
+            lines.append(rounds_table(_mark_best(_rounds_of(prov), prov.get("best_round")), full=True))
     console.always("\n".join(lines))
     return EXIT_OK
 
@@ -655,11 +817,49 @@ def _play(pattern, duration: float, speed: float, amplitude: float, dt: float):
         gen.set_amplitude_scale(amplitude)
     except ValueError as exc:
         raise _UserError(f"--dt {dt:g}, --speed {speed:g}: {exc}") from None
+    start = (gen.time, gen.position.copy(), gen.velocity.copy(), gen.acceleration.copy(), gen.phase)
     traj = gen.run(int(round(n)))
+    from .pattern import Trajectory
+
+    traj = Trajectory(np.r_[start[0], traj.time], np.vstack([start[1], traj.position]),  # from t = 0
+                      np.vstack([start[2], traj.velocity]), np.vstack([start[3], traj.acceleration]),
+                      np.r_[start[4], traj.phase], traj.channel_names)
     if not all(np.isfinite(a).all() for a in (traj.position, traj.velocity, traj.acceleration)):
         raise _UserError("the played trajectory is not finite (the pattern's offsets or amplitudes are too large "
                          "for this --amplitude); nothing written")
     return traj
+
+
+def limit_warnings(pattern, speed: float = 1.0, amplitude: float = 1.0, *, velocity: bool = True,
+                   clipped: str = "") -> list[str]:
+    """What NAO's limits say about playing ``pattern`` at ``speed`` and ``amplitude``, one sentence
+    per joint that passes one: the position limit (which joint, how far, at which amplitude) and,
+    with ``velocity``, the velocity limit (how fast, the speed that stays within it). ``clipped``:
+    what then happens to the command, appended to the position sentences."""
+    import numpy as np
+
+    from . import nao
+    from .sim.metrics import pattern_path
+
+    phases = np.linspace(0.0, 2 * np.pi, 720, endpoint=False)
+    q, dq, _ = pattern_path(pattern, phases, amplitude)
+    out = []
+    for i, name in enumerate(pattern.channel_names):
+        if name not in nao.JOINT_NAMES:
+            continue
+        j = nao.joint(name)
+        hi, lo = float(q[:, i].max()), float(q[:, i].min())
+        for value, limit, past in ((hi, j.upper, hi - j.upper), (lo, j.lower, j.lower - lo)):
+            if past > 1e-6:
+                out.append(f"at amplitude x{amplitude:g} {name} reaches {math.degrees(value):.1f}\u00b0, "
+                           f"{math.degrees(past):.1f}\u00b0 past NAO's {'upper' if limit == j.upper else 'lower'} "
+                           f"limit of {math.degrees(limit):.1f}\u00b0" + (f" ({clipped})" if clipped else ""))
+        peak = float(np.max(np.abs(pattern.fundamental * dq[:, i])))
+        if velocity and peak > 0 and speed * peak > j.velocity * (1 + 1e-9):
+            out.append(f"speed x{speed:g} is beyond NAO's velocity limit on {name}: "
+                       f"{math.degrees(speed * peak):.0f}\u00b0/s of {math.degrees(j.velocity):.0f}\u00b0/s "
+                       f"(feasible up to x{j.velocity / peak:.2f})")
+    return out
 
 
 def cmd_play(args, console: Console) -> int:
@@ -670,7 +870,9 @@ def cmd_play(args, console: Console) -> int:
     _check_output_file(out)
     traj = _play(pattern, args.duration, args.speed, args.amplitude, args.dt)
     traj.save_csv(out)  # atomic: a temporary file renamed when complete
-    console.result(f"wrote {out}: {traj.time.size} samples of {pattern.n_channels} joints "
+    for line in limit_warnings(pattern, args.speed, args.amplitude, clipped="the CSV holds it unclipped"):
+        console.result(f"warning: {line}")
+    console.result(f"wrote {out}: {traj.time.size} samples (t = 0 to {traj.time[-1]:g} s) of {pattern.n_channels} joints "
                    f"(position, velocity, acceleration), {args.duration:g} s at {1 / args.dt:g} Hz, "
                    f"speed x{args.speed:g}, amplitude x{args.amplitude:g}")
     return EXIT_OK
@@ -692,8 +894,12 @@ def _simulation_summary(metrics: dict) -> list[str]:
                      f"({drum['missed']} missed, {drum['extra']} extra)"
                      + (f", timing jitter {1000 * jit:.1f} ms" if jit is not None and math.isfinite(jit) else ""))
     if metrics.get("beyond_max_speed"):
-        lines.append(f"warning      speed x{metrics['speed']:g} is beyond NAO's limits for this pattern "
-                     f"(x{metrics['max_speed_factor']:.2f}): expect saturated torques and lagging joints")
+        lim = metrics.get("limited_by", "?")
+        what = {"velocity": "the joints' speed is capped: expect them to lag the command",
+                "effort": "expect saturated torques and lagging joints"}.get(lim, "expect lagging joints")
+        lines.append(f"warning      speed x{metrics['speed']:g} is beyond NAO's {lim} limit for this pattern "
+                     f"(feasible up to x{metrics['max_speed_factor']:.2f}, "
+                     f"{metrics.get(lim + '_limiting_joint', '?')}): {what}")
     sc = metrics.get("self_collision")
     if sc and sc.get("checked"):
         from .preflight import collision_lines
@@ -713,7 +919,7 @@ def _simulation_summary(metrics: dict) -> list[str]:
     return lines
 
 
-def _save_simulation(result, directory: Path, gif_frames: int = 150) -> dict:
+def _save_simulation(result, directory: Path, gif_frames: int = 250) -> dict:
     from .sim import render
 
     paths = result.save(directory, gif=False, stills=3, plots=True)
@@ -740,13 +946,17 @@ def cmd_simulate(args, console: Console) -> int:
 
     result.metrics["preflight"] = _preflight(pattern, args.speed, args.amplitude, drumsticks=scene == "drum").to_dict()
     with atomic_directory(out) as tmp:
-        _save_simulation(result, tmp, gif_frames=60 if args.quick else 150)
+        _save_simulation(result, tmp, gif_frames=60 if args.quick else 250)
         if not args.no_report:
+            what = "NAO drumming" if result.pad is not None else "NAO playing"
             _report.write_report(tmp, pattern=pattern, simulation=result,
-                                 title=f"pcpg simulation of {Path(args.pattern).name}",
+                                 title=f"pcpg simulation: {what} {Path(args.pattern).name}",
                                  self_collision=result.metrics["preflight"]["self_collision"])
     for line in _simulation_summary(result.metrics):
         console.result(line)
+    for line in limit_warnings(pattern, args.speed, args.amplitude, velocity=False,
+                               clipped="the simulation clips the command at the limit"):
+        console.result(f"warning      {line}")
     console.result(f"wrote {out}/" + ("" if args.no_report else f"  (report: {out / 'report.html'})"))
     return EXIT_OK
 
@@ -829,6 +1039,10 @@ def cmd_demo(args, console: Console) -> int:
         step(2, f"cleaned and retargeted onto NAO's arms: {demo.n_frames} frames, {demo.duration:.1f} s at "
                 f"{demo.sample_rate:.1f} Hz; {len(moving)} joints move"
                 + (f" ({', '.join(held)} held: a skeleton cannot see it)" if held else ""))
+        from .cleaning import summary_lines
+
+        for line in summary_lines(demo.cleaning, demo.joint_names):  # what cleaning cut and filled
+            console.info("      " + line)
         t = time.perf_counter()
         step(3, "learning (repeated suggestion) ...")
         result = _learn(learned_demo, "rsl", console)
@@ -836,7 +1050,7 @@ def cmd_demo(args, console: Console) -> int:
         result.pattern.save(tmp / "pattern.json")
         if result.rounds:
             console.info(rounds_table(result.rounds))
-        console.info("      " + _learn_summary(result))
+        console.info("      " + _learn_summary(result, learned_demo, _waveform_error(result.pattern, learned_demo)))
         t = time.perf_counter()
         traj = _play(result.pattern, duration, 1.0, 1.0, 0.001)
         traj.save_csv(tmp / "trajectory.csv")
@@ -850,7 +1064,7 @@ def cmd_demo(args, console: Console) -> int:
             console.info("      " + line)
         t = time.perf_counter()
         console.info("      saving the simulation (metrics, plots, GIF) ...")
-        _save_simulation(sim, tmp / "simulation", gif_frames=60 if args.quick else 120)
+        _save_simulation(sim, tmp / "simulation", gif_frames=100 if args.quick else 250)
         timings["saving the simulation"] = time.perf_counter() - t
         console.info("      drawing the report ...")
         t = time.perf_counter()
@@ -942,6 +1156,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="oscillator integration (rsl, pool, afs): rk4 (default): accurate on fast harmonics; "
                         "auto: Euler where the oscillators turn slowly, about three times faster on joint motion; "
                         "euler")
+    add_loader_arguments(p)
     p.add_argument("-o", "--output", default="pattern.json", metavar="PATTERN.json",
                    help="pattern file to write (default: pattern.json)")
     p.add_argument("--report", metavar="DIR",
@@ -959,7 +1174,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = add("inspect", "describe a pattern file",
             "Print a pattern's fundamental frequency, period, channels, components and provenance.", cmd_inspect)
     p.add_argument("pattern", metavar="PATTERN.json")
-    p.add_argument("--json", action="store_true", help="machine-readable JSON on stdout")
+    p.add_argument("--json", action="store_true",
+                   help="machine-readable JSON on stdout: a description of the pattern, not a pattern file "
+                        "(play and simulate refuse it, and say so)")
     p.add_argument("--full", action="store_true", help="with --json: the whole provenance (learning log)")
 
     p = add("play", "play a pattern into a trajectory CSV",
@@ -979,8 +1196,9 @@ def build_parser() -> argparse.ArgumentParser:
             "Play the pattern on NAO's arms in DART (1 kHz computed-torque servo) and write metrics,\n"
             "trajectories, plots, a GIF and report.html into a directory.", cmd_simulate)
     p.add_argument("pattern", metavar="PATTERN.json")
-    p.add_argument("--scene", choices=("drum", "none"), default="drum",
-                   help="drum: drumsticks and a pad, hits measured (default); none: the arms alone")
+    p.add_argument("--scene", choices=("drum", "none"), default="none",
+                   help="none: the arms alone in free space (default); drum: drumsticks and a pad placed "
+                        "under the sticks' lowest points, hits measured")
     p.add_argument("--duration", type=_positive(), default=10.0, metavar="S", help="simulated seconds (default: 10)")
     p.add_argument("--speed", type=_positive(), default=1.0, metavar="X", help="frequency scale (default: 1)")
     p.add_argument("--amplitude", type=_positive(float, allow_zero=True), default=1.0, metavar="X",
@@ -1065,6 +1283,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         message = str(exc) if not isinstance(exc, OSError) or not exc.filename else \
             f"{exc.filename}: {exc.strerror or exc}"
         kind = "" if isinstance(exc, (PcpgError, _UserError)) else f"{type(exc).__name__}: "
+        if args.command in ("learn", "learn-batch"):
+            message = cli_message(message)  # name the flags, not the Python keywords
         print(f"{_PROG} {args.command}: error: {kind}{_one_line(message)}", file=console.err, flush=True)
         return EXIT_FAILURE
     except KeyboardInterrupt:

@@ -17,14 +17,14 @@ import json
 import os
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Mapping, Sequence
+from typing import Mapping, NamedTuple, Sequence
 
 import numpy as np
 
 from . import _core
-from .errors import PatternError, PatternFileError
+from .errors import OptionError, PatternError, PatternFileError
 
-__all__ = ["Pattern", "PatternGenerator", "Trajectory", "MAX_PATTERN_BYTES"]
+__all__ = ["Pattern", "PatternGenerator", "Trajectory", "Component", "Components", "MAX_PATTERN_BYTES"]
 
 #: Most values (steps x (3 channels + 2)) one :meth:`PatternGenerator.run` records (2 GiB of doubles).
 MAX_RUN_VALUES = 2**28
@@ -97,6 +97,9 @@ class Pattern:
         try:
             return cls(_core.Pattern.load(path))
         except _core.CoreError as exc:
+            kind = file_kind(path)  # a recording or an inspect --json given as a pattern: say so
+            if kind is not None:
+                raise PatternFileError(f"{path}: {kind}") from None
             raise PatternFileError(_version_message(exc.detail, path)) from None
 
     @classmethod
@@ -156,8 +159,14 @@ class Pattern:
         return self._offsets
 
     def components(self, channel: int | str) -> np.ndarray:
-        """Components of a channel (index or name), shape (K, 3): harmonic, amplitude, phase."""
-        return self._components[self._index(channel)]
+        """Components of a channel (index or name), shape (K, 3): harmonic, amplitude, phase.
+
+        An array (slice it, transpose it, compute with it); iterated row by row it gives
+        :class:`Component` tuples whose harmonic is an ``int``:
+        ``for k, amplitude, phase in pattern.components("LElbowRoll")``."""
+        rows = self._components[self._index(channel)].view(Components)
+        rows._rows = True
+        return rows
 
     def amplitudes(self, channel: int | str) -> np.ndarray:
         """Amplitude per harmonic 1..max_harmonic for a channel, shape (max_harmonic,)."""
@@ -212,6 +221,48 @@ class Pattern:
         )
 
 
+def _json_kind(data) -> str | None:
+    """``"pattern"``, ``"inspect"`` (the output of ``pcpg inspect --json``) or None for parsed JSON."""
+    if not isinstance(data, dict):
+        return None
+    if "fundamental_rad_s" in data and "channels" in data and "provenance" in data:
+        return "inspect"
+    if "channels" in data and ("format" in data or "fundamental" in data):
+        return "pattern"
+    return None
+
+
+def file_kind(path) -> str | None:
+    """Why the file at ``path`` is not a pattern, when it is something pcpg knows: a recording
+    (``this is a recording (kinect), not a pattern (learn it first: pcpg learn FILE)``) or the
+    output of ``pcpg inspect --json``; None otherwise (the pattern reader's message then stands)."""
+    from ._files import read_bytes
+
+    try:
+        data = read_bytes(path, "pattern", max_bytes=MAX_PATTERN_BYTES, error=PatternFileError)
+        text = data.decode("utf-8")
+    except (PatternFileError, UnicodeDecodeError):
+        return None
+    try:
+        kind = _json_kind(json.loads(text))
+    except ValueError:
+        kind = None
+    else:
+        if kind == "inspect":
+            described = json.loads(text).get("path")
+            return ("this is the output of pcpg inspect --json (a description of a pattern, not a pattern); give "
+                    "the pattern file itself" + (f", {described}" if isinstance(described, str) else ""))
+        return None
+    from .errors import DemonstrationError
+    from .loaders import detect_format
+
+    try:
+        fmt = detect_format(path, text)
+    except DemonstrationError:
+        return None
+    return f"this is a recording ({fmt}), not a pattern (learn it first: pcpg learn {path})"
+
+
 def _one_line(exc) -> str:
     return "; ".join(s.strip() for s in str(exc).splitlines() if s.strip()) or type(exc).__name__
 
@@ -232,6 +283,28 @@ def _version_message(message: str, path=None, text: str | None = None) -> str:
         return (f"{where}version: the file has format version {version:g}, this pcpg reads up to version 1 "
                 "(upgrade pcpg to read it)")
     return message
+
+
+class Component(NamedTuple):
+    """One harmonic of a channel: ``amplitude * sin(harmonic * phi + phase)``."""
+
+    harmonic: int
+    amplitude: float
+    phase: float
+
+
+class Components(np.ndarray):
+    """What :meth:`Pattern.components` returns: the (K, 3) array of a channel's components, whose
+    rows, when iterated, are :class:`Component` tuples (the harmonic an ``int``). Slices,
+    transposes and results of arithmetic behave as plain float arrays (they iterate as arrays)."""
+
+    def __array_finalize__(self, obj):
+        self._rows = False
+
+    def __iter__(self):
+        if getattr(self, "_rows", False):
+            return iter([Component(int(k), float(a), float(p)) for k, a, p in np.asarray(self)])
+        return super().__iter__()
 
 
 @dataclass(frozen=True)
@@ -284,11 +357,18 @@ class PatternGenerator:
                  frequency_response: float = 4.0, amplitude_response: float = 5.0):
         if not isinstance(pattern, Pattern):
             raise TypeError(f"PatternGenerator needs a pcpg.Pattern, got {type(pattern).__name__}")
-        if not (np.isfinite(dt) and dt > 0):
-            raise ValueError(f"dt must be a finite time > 0 s, got {dt!r}")
-        # the core refuses a dt at which the highest harmonic would alias (ValueError, with the dt that works)
+        try:
+            ok = bool(np.isfinite(dt) and dt > 0)
+        except TypeError:
+            ok = False
+        if not ok:
+            raise OptionError(f"dt must be a finite time > 0 s, got {dt!r}")
+        # the core refuses a dt at which the highest harmonic would alias (with the dt that works)
         self.pattern = pattern
-        self._core = _core.PatternGenerator(pattern._core, dt, gamma, frequency_response, amplitude_response)
+        try:
+            self._core = _core.PatternGenerator(pattern._core, dt, gamma, frequency_response, amplitude_response)
+        except (ValueError, RuntimeError) as exc:
+            raise OptionError(str(exc)) from None
 
     @property
     def dt(self) -> float:
@@ -300,15 +380,21 @@ class PatternGenerator:
 
     def set_frequency_scale(self, scale: float) -> None:
         """Target speed relative to the learned one (>= 0; 0 stops the cycle)."""
-        self._core.set_frequency_scale(float(scale))
+        try:
+            self._core.set_frequency_scale(float(scale))
+        except (ValueError, RuntimeError) as exc:
+            raise OptionError(str(exc)) from None
 
     def set_amplitude_scale(self, scale) -> None:
         """Target amplitude scale, one scalar for all channels or shape (C,) (>= 0)."""
         scale = np.asarray(scale, dtype=float)
-        if scale.ndim == 0:
-            self._core.set_amplitude_scale(float(scale))
-        else:
-            self._per_channel(scale, self._core.set_channel_amplitude_scale, "amplitude scale")
+        try:
+            if scale.ndim == 0:
+                self._core.set_amplitude_scale(float(scale))
+            else:
+                self._per_channel(scale, self._core.set_channel_amplitude_scale, "amplitude scale")
+        except (ValueError, RuntimeError) as exc:
+            raise OptionError(str(exc)) from None
 
     def set_offset(self, offset) -> None:
         """Target offset added to the pattern's, scalar or shape (C,), channel units."""
