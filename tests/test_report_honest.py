@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -36,7 +38,10 @@ def test_the_retargeting_check_puts_nao_s_upper_arms_where_the_person_s_point(ki
             up_r = r[side + "Elbow"] - r[side + "Shoulder"]
             errors.append(_angle(up_h, up_r))
             other = "R" if side == "L" else "L"
-            assert _angle(up_h, r[other + "Elbow"] - r[other + "Shoulder"]) > 20.0  # the sides are told apart
+            # the sides are told apart: each upper arm is nearer its own side's than the other's,
+            # and each elbow is on its own side of the torso (left is +y)
+            assert _angle(up_h, up_r) < _angle(up_h, r[other + "Elbow"] - r[other + "Shoulder"])
+            assert (1 if side == "L" else -1) * r[side + "Elbow"][1] > 0
         assert h["LShoulder"][1] > 0 > h["RShoulder"][1]  # torso frame: left is +y
         assert np.linalg.norm(h["LShoulder"] - h["RShoulder"]) == pytest.approx(0.196)  # NAO's shoulder width
     # the raw, noisy points of one frame against the low-passed, resampled demonstration: a few degrees
@@ -44,8 +49,10 @@ def test_the_retargeting_check_puts_nao_s_upper_arms_where_the_person_s_point(ki
 
 
 def test_the_report_holds_the_retargeting_check_and_the_share_at_a_limit(tmp_path):
-    bvh = "/work/shared/demos/bandai_wave_bvh/dataset-1_bye_normal_001.bvh"
     import os
+
+    bvh = str(Path(__file__).resolve().parents[2] / "shared" / "demos" / "bandai_wave_bvh"
+              / "dataset-1_bye_normal_001.bvh")
 
     if not os.path.exists(bvh):
         if os.environ.get("CI"):

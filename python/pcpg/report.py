@@ -1152,10 +1152,10 @@ def _self_collision_sections(pattern_sweep: Mapping | None, simulation) -> list[
                         (sim_sweep, "the simulated run (the joints' simulated angles)")):
         if not sweep or not sweep.get("checked"):
             continue
-        sticks = "with drumsticks" if sweep.get("drumsticks") else "without drumsticks"
+        kinds = ("arm-arm, stick-stick, arm/stick-torso/head; the arms hold drumsticks" if sweep.get("drumsticks")
+                 else "arm-arm, arm-torso/head; no sticks")
         head = (f"<h2>Self-collision</h2><p>Checked along {html.escape(what)}: {int(sweep.get('samples', 0))} poses, "
-                f"{int(sweep.get('checked_pairs', 0))} body pairs (arm-arm, stick-stick, arm/stick-torso/head), "
-                f"{sticks}.</p>")
+                f"{int(sweep.get('checked_pairs', 0))} body pairs ({kinds}).</p>")
         pairs = sweep.get("pairs") or []
         if not pairs:
             out.append(head + "<p>No pair touches.</p>")
