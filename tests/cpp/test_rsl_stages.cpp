@@ -12,30 +12,15 @@
 #include "pcpg/math.hpp"
 #include "pcpg/rsl.hpp"
 #include "rsl_stages.hpp"
+#include "test_signals.hpp"
 
 namespace {
 
 using pcpg::kTwoPi;
 namespace rsl = pcpg::rsl;
 
-struct Signal {
-  std::vector<double> times, values;  // values: samples x channels, row-major
-  int channels = 1;
-  pcpg::SignalView view() const { return {times.data(), values.data(), static_cast<int>(times.size()), channels}; }
-};
-
-template <class F>
-Signal make(double duration, double rate, int channels, F f) {
-  Signal s;
-  s.channels = channels;
-  const int n = static_cast<int>(duration * rate);
-  for (int i = 0; i < n; ++i) {
-    const double t = i / rate;
-    s.times.push_back(t);
-    for (int c = 0; c < channels; ++c) s.values.push_back(f(t, c));
-  }
-  return s;
-}
+using pcpg_test::make;
+using pcpg_test::Signal;
 
 rsl::Peak peak(double w, double A, double th = 0.0) { return {w, A, th, 0, {}}; }
 
