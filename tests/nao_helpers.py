@@ -63,7 +63,11 @@ class FakeRobot:
     def calls(self, method: str | None = None) -> list[dict]:
         if not self.record.exists():
             return []
-        out = [json.loads(line) for line in self.record.read_text().splitlines() if line.strip()]
+        text = self.record.read_text()
+        lines = text.split("\n")
+        if not text.endswith("\n"):
+            lines = lines[:-1]  # the line the robot is writing now: not a whole record yet
+        out = [json.loads(line) for line in lines if line.strip()]
         return [c for c in out if method is None or c["method"] == method]
 
     def wait_for(self, method: str, count: int = 1, timeout: float = 60.0) -> None:

@@ -154,9 +154,14 @@ def test_stream_run_is_safe_ramped_and_follows_the_control_file(robot, drum_file
     control.write_text(json.dumps({"amplitude": 1.0}))
     proc = popen_nao(drum_file, "--url", robot.url, "--mode", "stream", "--periods", 12, "--move-fraction", 0.5,
                      "--control", control, "--max-amplitude", 1.0)
-    robot.wait_for("setAngles", 100)
-    control.write_text(json.dumps({"amplitude": 0.4}))  # smaller while it runs
-    out, err = proc.communicate(timeout=120)
+    try:
+        robot.wait_for("setAngles", 100)
+        control.write_text(json.dumps({"amplitude": 0.4}))  # smaller while it runs
+        out, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
     assert proc.returncode == 0, err
     assert "Traceback" not in err and "control: amplitude x0.4" in err
     calls = _assert_safe_sequence(robot, pattern)
@@ -188,11 +193,16 @@ def test_stream_run_is_safe_ramped_and_follows_the_control_file(robot, drum_file
 def test_ctrl_c_ramps_down_and_returns_to_the_start_pose(robot, drum_file, mode):
     pattern = make_pattern()
     proc = popen_nao(drum_file, "--url", robot.url, "--mode", mode, "--periods", 200, "--move-fraction", 0.5)
-    robot.wait_for("setAngles" if mode == "stream" else "angleInterpolation", 60 if mode == "stream" else 2)
-    time.sleep(1.5)  # well into the rhythm
-    t_int = time.monotonic()
-    proc.send_signal(signal.SIGINT)
-    out, err = proc.communicate(timeout=60)
+    try:
+        robot.wait_for("setAngles" if mode == "stream" else "angleInterpolation", 60 if mode == "stream" else 2)
+        time.sleep(1.5)  # well into the rhythm
+        t_int = time.monotonic()
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:  # the test failed before the run ended: do not leave it behind
+            proc.kill()
+            proc.communicate()
     assert proc.returncode == 130, err
     assert "interrupted" in err and "Traceback" not in err
     assert "returned to the start pose" in out
@@ -238,9 +248,14 @@ def test_ctrl_c_ramps_down_and_returns_to_the_start_pose(robot, drum_file, mode)
 @needs_qi
 def test_a_dropped_connection_is_reported_with_a_nonzero_exit(robot, drum_file):
     proc = popen_nao(drum_file, "--url", robot.url, "--mode", "stream", "--periods", 200, "--move-fraction", 0.5)
-    robot.wait_for("setAngles", 30)
-    robot.kill()
-    out, err = proc.communicate(timeout=60)
+    try:
+        robot.wait_for("setAngles", 30)
+        robot.kill()
+        out, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
     assert proc.returncode == 1, err
     assert "Traceback" not in err and "internal error" not in err
     assert f"connection to {robot.url} lost" in err
