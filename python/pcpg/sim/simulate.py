@@ -694,7 +694,7 @@ def simulate(pattern, duration, scene=None, speed=1.0, amplitude=1.0, dt=0.001,
 
     if generator is None:
         try:
-            from .. import PatternGenerator as generator  # noqa: N813
+            from ..pattern import PatternGenerator as generator  # noqa: N813
         except ImportError as exc:
             raise SimulationError("pcpg.PatternGenerator (the C++ core) is not available; "
                                   "build and install pcpg, or pass generator=") from exc
