@@ -30,9 +30,9 @@ from pathlib import Path
 import numpy as np
 
 import pcpg
-from pcpg.metrics import waveform_error as recording_error
+from pcpg.metrics import waveform_error
 from pcpg.testing import harmonic_signal
-from pcpg.testing import signal_error as waveform_error
+from pcpg.testing import signal_error
 
 HERE = Path(__file__).resolve().parent
 
@@ -88,9 +88,9 @@ def run_signal(name, cls, t, x, clean, w):
                     rsl=dict(fundamental_error=None, playback_error=None, error=str(exc),
                              oscillators=0, rounds=0, simulated_time=0.0, wall_time=wall),
                     pool=dict(fundamental_error=abs(pool.pattern.fundamental / w - 1),
-                              playback_error=float(waveform_error(pool.pattern, 0, clean, w)),
+                              playback_error=float(signal_error(pool.pattern, 0, clean, w)),
                               oscillators=8, simulated_time=300.0, wall_time=0.0),
-                    fourier_true_period=dict(playback_error=float(waveform_error(
+                    fourier_true_period=dict(playback_error=float(signal_error(
                         fourier_fit(t, x, w, 6), 0, clean, w)), harmonics=6))
     wall = time.perf_counter() - start
     sim = sum(r["simulated_time"] for r in rsl.rounds)
@@ -101,13 +101,13 @@ def run_signal(name, cls, t, x, clean, w):
     harmonics = max(1, rsl.pattern.max_harmonic)
     row = dict(signal=name, signal_class=cls, true_frequency_hz=w / (2 * np.pi),
                rsl=dict(fundamental_error=abs(rsl.pattern.fundamental / w - 1),
-                        playback_error=float(waveform_error(rsl.pattern, 0, clean, w)),
+                        playback_error=float(signal_error(rsl.pattern, 0, clean, w)),
                         oscillators=size, rounds=len(rsl.rounds), simulated_time=sim, wall_time=wall),
                pool=dict(fundamental_error=abs(pool.pattern.fundamental / w - 1),
-                         playback_error=float(waveform_error(pool.pattern, 0, clean, w)),
+                         playback_error=float(signal_error(pool.pattern, 0, clean, w)),
                          oscillators=size, simulated_time=sim, wall_time=pool_wall))
     fit = fourier_fit(t, x, w, harmonics)
-    row["fourier_true_period"] = dict(playback_error=float(waveform_error(fit, 0, clean, w)), harmonics=harmonics)
+    row["fourier_true_period"] = dict(playback_error=float(signal_error(fit, 0, clean, w)), harmonics=harmonics)
     return row
 
 
@@ -130,7 +130,7 @@ def run_recordings(quick):
             row.update(status="ok", wall_time=time.perf_counter() - start, channels=len(names),
                        fundamental_hz=result.pattern.frequency_hz, rounds=len(result.rounds),
                        oscillators=count_oscillators(result),
-                       playback_error=float(recording_error(result.pattern, demo.time, angles)))
+                       playback_error=float(waveform_error(result.pattern, demo.time, angles)))
         except pcpg.PcpgError as exc:
             row.update(status="error", reason=str(exc))
         rows.append(row)

@@ -45,9 +45,9 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 import pcpg  # noqa: E402
-from pcpg.metrics import waveform_error as waveform_error_recording  # noqa: E402
+from pcpg.metrics import waveform_error  # noqa: E402
 from pcpg.testing import harmonic_signal  # noqa: E402
-from pcpg.testing import signal_error as waveform_error  # noqa: E402
+from pcpg.testing import signal_error  # noqa: E402
 
 #: label -> (method, options). "afs K=20" shows the AFS's sensitivity to its coupling gain.
 VARIANTS = {"rsl": ("rsl", {}), "pool": ("pool", {"oscillators": 6, "learn_time": 200.0}), "afs": ("afs", {}),
@@ -171,7 +171,7 @@ def _playback_error(pattern, t, x):
     """The project's waveform error of the pattern against the recording (pcpg.metrics); None
     when the pattern's period is longer than the recording."""
     try:
-        return waveform_error_recording(pattern, t, x)
+        return waveform_error(pattern, t, x)
     except pcpg.PcpgError:
         return None
 
@@ -198,7 +198,7 @@ def run_generated(quick):
                 conv = _convergence(r, case["w"])
                 row.update(failed=None, f_hz=r.pattern.frequency_hz,
                            fundamental_error=abs(r.pattern.fundamental / case["w"] - 1),
-                           waveform_error=float(waveform_error(r.pattern, 0, case["shape"], case["w"])),
+                           waveform_error=float(signal_error(r.pattern, 0, case["shape"], case["w"])),
                            convergence_s=conv,
                            convergence_periods=None if conv is None else conv * case["w"] / (2 * np.pi),
                            wall_time=r.wall_time, oscillators=osc, components=comps,

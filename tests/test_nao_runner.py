@@ -102,13 +102,6 @@ def _deviation(pattern, names, angles):
     return np.max(np.abs(np.asarray(angles) - np.array([start[n] for n in names])[None, :]), axis=1)
 
 
-def _names_of(names):
-    """The joints a getAngles call named (chains expanded as ALMotion does)."""
-    from fake_almotion import _names
-
-    return _names(names, "getAngles")
-
-
 def _final_pose(robot, names):
     import qi
 
@@ -234,7 +227,7 @@ def test_ctrl_c_ramps_down_and_returns_to_the_start_pose(robot, drum_file, mode)
         # that was: the first key frame is within what each joint can move by its time.
         read = [c for c in calls if c["method"] == "getAngles" and c["t"] >= kill[0]["t"]]
         assert read, "the pose at the stop was not read"
-        where = dict(zip(_names_of(read[-1]["args"][0]), read[-1]["result"]))
+        where = dict(zip(_joints_of(read[-1]), read[-1]["result"]))
         first_time = down["args"][2][0][0]
         from pcpg import nao
 
