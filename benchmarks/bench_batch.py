@@ -47,7 +47,7 @@ def _contention_probe(path: Path) -> dict:
     import sys
 
     code = (f"import pcpg, time; d = pcpg.load_demonstration({str(path)!r}); t = time.perf_counter(); "
-            "[pcpg.learn(d.time, d.angles, list(d.joint_names)) for _ in range(4)]; print(time.perf_counter() - t)")
+            "[pcpg.learn(d) for _ in range(4)]; print(time.perf_counter() - t)")
     alone = float(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout)
     procs = [subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True) for _ in range(2)]
     both = [float(p.communicate()[0]) for p in procs]
@@ -82,7 +82,7 @@ def main(argv=None):
             t0 = time.perf_counter()
             for p in sorted(src.iterdir()):
                 d = pcpg.load_demonstration(p)
-                pcpg.learn(d.time, d.angles, list(d.joint_names))
+                pcpg.learn(d)
             serial = time.perf_counter() - t0
             runs["serial, no Dask"].append({"wall_time": serial, "per_minute": 60 * n / serial})
             print(f"serial           {serial:6.1f} s  {60 * n / serial:6.1f} recordings/min", flush=True)

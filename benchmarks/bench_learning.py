@@ -69,7 +69,7 @@ def suite(rng, per_class):
 
 def fourier_fit(t, x, w, harmonics):
     """The project's least-squares Fourier fit (method "fourier"), given the true period."""
-    return pcpg.learn(t, x, method="fourier", period=2 * np.pi / w, harmonics=harmonics).pattern
+    return pcpg.learn(t, x, method="fourier", options=dict(period=2 * np.pi / w, harmonics=harmonics)).pattern
 
 
 def count_oscillators(result):
@@ -83,7 +83,7 @@ def run_signal(name, cls, t, x, clean, w):
         rsl = pcpg.learn(t, x)
     except pcpg.PcpgError as exc:  # counted as missed, with the reason
         wall = time.perf_counter() - start
-        pool = pcpg.learn(t, x, method="pool", oscillators=8, learn_time=300.0)
+        pool = pcpg.learn(t, x, method="pool", options=dict(oscillators=8, learn_time=300.0))
         return dict(signal=name, signal_class=cls, true_frequency_hz=w / (2 * np.pi),
                     rsl=dict(fundamental_error=None, playback_error=None, error=str(exc),
                              oscillators=0, rounds=0, simulated_time=0.0, wall_time=wall),
@@ -96,7 +96,7 @@ def run_signal(name, cls, t, x, clean, w):
     sim = sum(r["simulated_time"] for r in rsl.rounds)
     size = max(1, count_oscillators(rsl))
     start = time.perf_counter()
-    pool = pcpg.learn(t, x, method="pool", oscillators=size, learn_time=sim)
+    pool = pcpg.learn(t, x, method="pool", options=dict(oscillators=size, learn_time=sim))
     pool_wall = time.perf_counter() - start
     harmonics = max(1, rsl.pattern.max_harmonic)
     row = dict(signal=name, signal_class=cls, true_frequency_hz=w / (2 * np.pi),

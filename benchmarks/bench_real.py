@@ -63,7 +63,7 @@ def _error(pattern, demo):
 def _learn(demo, method, **options):
     start = time.perf_counter()
     try:
-        result = pcpg.learn(demo.time, demo.angles, demo.joint_names, method=method, **options)
+        result = pcpg.learn(demo, method=method, options=options)
     except pcpg.PcpgError as exc:
         return None, str(exc), time.perf_counter() - start
     return result, None, time.perf_counter() - start

@@ -45,7 +45,7 @@ def demo_simulation(duration: float = 10.0):
         demo = load_demonstration(rec, format="kinect")
     moving = [n for i, n in enumerate(demo.joint_names) if float(demo.angles[:, i].std()) > 1e-6]
     demo = demo.select(moving)
-    result = learn(demo.time, demo.angles, list(demo.joint_names))
+    result = learn(demo)
     return simulate(result.pattern, duration, scene="drum")
 
 

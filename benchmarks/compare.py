@@ -179,7 +179,7 @@ def _playback_error(pattern, t, x):
 def _run(label, t, x, names=None):
     method, options = VARIANTS[label]
     try:
-        r = pcpg.learn(t, x, names, method=method, **options)
+        r = pcpg.learn(t, x, names, method=method, options=options)
         return r, None
     except pcpg.PcpgError as exc:
         return None, str(exc).splitlines()[0][:160]

@@ -26,21 +26,18 @@ using pcpg_bindings::view;
 }  // namespace
 
 void bind_afs(py::module_& m) {
+  py::class_<pcpg::AfsOptions>(m, "AfsOptions", "Options of the AFS baseline (pcpg/afs.hpp); the defaults are the core's")
+      .def(py::init<>())
+      .def_readwrite("harmonics", &pcpg::AfsOptions::harmonics)
+      .def_readwrite("coupling", &pcpg::AfsOptions::coupling)
+      .def_readwrite("learning_rate", &pcpg::AfsOptions::learning_rate)
+      .def_readwrite("integrator", &pcpg::AfsOptions::integrator)
+      .def_readwrite("reference_channel", &pcpg::AfsOptions::reference_channel);
+
   auto cls = py::class_<pcpg::AdaptiveFourier>(m, "AdaptiveFourier",
                                     "Adaptive frequency phase oscillator with adaptive Fourier series "
                                     "(Petric, Gams, Ijspeert and Zlajpah, IJRR 2011)")
-      .def(py::init([](int channels, int harmonics, double coupling, double learning_rate,
-                       pcpg::Integrator integrator, int reference_channel) {
-             pcpg::AfsOptions o;
-             o.harmonics = harmonics;
-             o.coupling = coupling;
-             o.learning_rate = learning_rate;
-             o.integrator = integrator;
-             o.reference_channel = reference_channel;
-             return pcpg::AdaptiveFourier(channels, o);
-           }),
-           "channels"_a, "harmonics"_a = 10, "coupling"_a = 5.0, "learning_rate"_a = 1.0,
-           "integrator"_a = pcpg::Integrator::Euler, "reference_channel"_a = 0)
+      .def(py::init<int, const pcpg::AfsOptions&>(), "channels"_a, "options"_a = pcpg::AfsOptions{})
       .def_property_readonly("channels", &pcpg::AdaptiveFourier::channels)
       .def_property_readonly("harmonics", &pcpg::AdaptiveFourier::harmonics)
       .def_property_readonly("coupling", [](const pcpg::AdaptiveFourier& a) { return a.options().coupling; })

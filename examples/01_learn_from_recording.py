@@ -39,8 +39,7 @@ demo = demo.select(moving)
 
 # 2. learn: rounds of suggest -> learn -> assess -> re-suggest around adaptive Hopf oscillators
 try:  # a recording without a rhythm (or too short for two periods) is refused with the reason
-    result = pcpg.learn(demo.time, demo.angles, demo.joint_names, method="rsl",
-                        source={"path": str(demo.source.get("path"))})
+    result = pcpg.learn(demo)  # the method "rsl" with its default options (pcpg.RslOptions)
 except PcpgError as exc:
     sys.exit(f"nothing learned: {exc}")
 for r in result.rounds:

@@ -28,7 +28,7 @@ if args.pattern:
     pattern = pcpg.Pattern.load(args.pattern)
 else:
     demo = pcpg.default_demonstration(arms="left").select(["LShoulderPitch", "LElbowRoll"])
-    pattern = pcpg.learn(demo.time, demo.angles, demo.joint_names).pattern
+    pattern = pcpg.learn(demo).pattern
 print(pattern)
 
 dt = 0.001

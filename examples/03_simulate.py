@@ -25,7 +25,7 @@ if args.pattern:
 else:
     demo = pcpg.default_demonstration()
     demo = demo.select([n for n in demo.joint_names if not n.endswith("WristYaw")])
-    pattern = pcpg.learn(demo.time, demo.angles, demo.joint_names).pattern
+    pattern = pcpg.learn(demo).pattern
 print(pattern)
 
 result = pcpg.simulate(pattern, args.duration, scene="drum", speed=args.speed)

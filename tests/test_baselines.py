@@ -14,6 +14,14 @@ W = 2 * np.pi * 1.3
 THREE = harmonic_signal(W, (1, 2, 3), (0.8, 0.5, 0.3), (0.0, 1.0, 0.3), 0.2)
 
 
+
+def _afs(channels, **options):
+    """A core AdaptiveFourier with the given members of its AfsOptions."""
+    o = _core.AfsOptions()
+    for name, value in options.items():
+        setattr(o, name, value)
+    return _core.AdaptiveFourier(channels, o)
+
 def _three_harmonics():
     t = np.arange(0.0, 20.0, 1 / 30)
     return t, THREE(t)
@@ -38,8 +46,8 @@ def test_fixed_pool_recovers_three_harmonics_when_started_near_them():
     """The fixed pool needs its oscillators started near the components (the value RSL adds is
     choosing them: tests/test_rsl.py::test_fixed_pool_misses_what_rsl_finds)."""
     t, x = _three_harmonics()
-    r = pcpg.learn(t, x, method="pool", oscillators=3, initial_frequencies=W * np.array([0.9, 2.1, 2.9]),
-                   learn_time=300.0)
+    r = pcpg.learn(t, x, method="pool", options=dict(oscillators=3, initial_frequencies=W * np.array([0.9, 2.1, 2.9]),
+                                                     learn_time=300.0))
     assert abs(r.pattern.fundamental / W - 1) < 0.005
     assert signal_error(r.pattern, 0, THREE, W) < 0.1
 
@@ -73,7 +81,7 @@ def test_fourier_with_a_given_period_and_multi_channel():
     t = np.arange(0.0, 12.0, 1 / 40)
     w = 2 * np.pi * 0.9
     x = np.stack([np.sin(w * t), -np.sin(w * t) + 0.2 * np.cos(2 * w * t), np.full_like(t, 0.3)], axis=1)
-    r = pcpg.learn(t, x, ["a", "b", "c"], method="fourier", period=2 * np.pi / w, harmonics=4)
+    r = pcpg.learn(t, x, ["a", "b", "c"], method="fourier", options=dict(period=2 * np.pi / w, harmonics=4))
     assert r.pattern.fundamental == pytest.approx(w)
     assert r.options["estimated_period"] is False
     assert np.allclose(r.pattern.sample(t), x, atol=1e-9)
@@ -91,14 +99,41 @@ def test_estimated_period_under_noise_and_irregular_sampling():
 @pytest.mark.parametrize("method", ["afs", "fourier"])
 def test_bad_options_and_input_say_why(method):
     t, x = _three_harmonics()
-    with pytest.raises(pcpg.LearningError, match="unknown options"):
-        pcpg.learn(t, x, method=method, bogus=1)
+    with pytest.raises(pcpg.LearningError, match=f"unknown option 'bogus' for method '{method}'"):
+        pcpg.learn(t, x, method=method, options=dict(bogus=1))
+    with pytest.raises(pcpg.LearningError, match="did you mean harmonics"):
+        pcpg.learn(t, x, method=method, options=dict(harmonic=3))
     with pytest.raises(pcpg.LearningError, match="harmonics must be >= 1"):
-        pcpg.learn(t, x, method=method, harmonics=0)
-    with pytest.raises(pcpg.LearningError, match="unknown options"):
-        pcpg.learn(t, x, method="rsl", period=1.0)
-    with pytest.raises(pcpg.LearningError, match="'rsl', 'pool', 'afs' or 'fourier'"):
+        pcpg.learn(t, x, method=method, options=dict(harmonics=0))
+    with pytest.raises(pcpg.LearningError, match="period is an option of method 'fourier', not of 'rsl'"):
+        pcpg.learn(t, x, method="rsl", options=dict(period=1.0))
+    with pytest.raises(pcpg.LearningError, match="'rsl', 'pool', 'afs', 'fourier'"):
         pcpg.learn(t, x, method="nope")
+
+
+def test_options_objects_carry_their_method_and_the_core_defaults():
+    """One source of defaults: the options classes read the C++ structs; an options object picks
+    its method, and the options of another method are refused."""
+    from pcpg import _core
+
+    core = _core.RslOptions()
+    rsl = pcpg.RslOptions()
+    assert (rsl.max_rounds, rsl.initial_oscillators, rsl.tolerance, rsl.dt) == \
+        (core.max_rounds, core.initial_oscillators, core.tolerance, core.dt)
+    assert rsl.band == pytest.approx((core.band_low / (2 * np.pi), core.band_high / (2 * np.pi)))
+    assert pcpg.AfsOptions().coupling == _core.AfsOptions().coupling
+    assert pcpg.Gains().eta == _core.LearningGains().eta
+    t, x = _three_harmonics()
+    fit = pcpg.learn(t, x, options=pcpg.FourierOptions(harmonics=4))
+    assert fit.options["method"] == "fourier" and fit.options["harmonics"] == 4
+    with pytest.raises(pcpg.LearningError, match="method 'afs' was given FourierOptions"):
+        pcpg.learn(t, x, method="afs", options=pcpg.FourierOptions())
+    with pytest.raises(pcpg.LearningError, match="options must be a RslOptions or a dict"):
+        pcpg.learn(t, x, options=[("max_rounds", 2)])
+    with pytest.raises(pcpg.LearningError, match="max_rounds must be"):
+        pcpg.RslOptions(max_rounds=0)  # checked when made, before any learning
+    with pytest.raises(TypeError):
+        pcpg.RslOptions(6)  # keywords only
 
 
 def test_fourier_rejects_noise_and_too_short():
@@ -142,7 +177,7 @@ def test_afs_core_matches_numpy_reference_step_by_step():
     teach = np.stack([0.7 * np.sin(5.0 * t) + 0.2 * np.cos(10.0 * t + 0.4) + 0.05 * rng.normal(size=steps),
                       -1.3 * np.sin(5.0 * t + 0.2) + 0.4], axis=1)
     mean, scale = np.array([0.1, 0.35]), np.array([0.8, 1.6])
-    afs = _core.AdaptiveFourier(2, M, K, eta, _core.Integrator.EULER, 1)
+    afs = _afs(2, harmonics=M, coupling=K, learning_rate=eta, integrator=_core.Integrator.EULER, reference_channel=1)
     afs.set_normalization(mean, scale)
     afs.set_start(4.0, 0.3)
     for n in range(steps):
@@ -161,7 +196,7 @@ def test_afs_core_matches_numpy_reference_step_by_step():
 
 
 def test_afs_pattern_equals_the_output_at_the_phase():
-    afs = _core.AdaptiveFourier(2, 3, 20.0, 2.0)
+    afs = _afs(2, harmonics=3, coupling=20.0, learning_rate=2.0)
     alpha = np.array([[0.1, 0.3, -0.2, 0.05], [-0.4, 0.0, 0.6, 0.1]])
     beta = np.array([[0.0, 0.5, 0.1, -0.3], [0.0, -0.2, 0.0, 0.25]])
     afs.set_normalization(np.array([1.0, -2.0]), np.array([0.5, 2.0]))
@@ -182,15 +217,31 @@ def test_afs_step_refuses_bad_input_and_keeps_the_state():
         afs.step(np.array([0.0]), 1.0)  # Omega dt > 0.5 rad
     assert afs.frequency == 6.0 and afs.time == 0.0
     with pytest.raises(ValueError, match="reference channel"):
-        _core.AdaptiveFourier(2, reference_channel=2)
+        _afs(2, reference_channel=2)
 
 
 def test_afs_rk4_and_euler_agree_and_progress_is_reported():
     t, x = _three_harmonics()
     seen = []
-    euler = pcpg.learn(t, x, method="afs", learn_time=100.0)
-    rk4 = pcpg.learn(t, x, method="afs", learn_time=100.0, integrator="rk4", progress=seen.append)
+    euler = pcpg.learn(t, x, method="afs", options=dict(learn_time=100.0))
+    rk4 = pcpg.learn(t, x, method="afs", options=dict(learn_time=100.0, integrator="rk4"), progress=seen.append)
     assert abs(rk4.pattern.fundamental / W - 1) < 0.002
     assert abs(rk4.pattern.fundamental / euler.pattern.fundamental - 1) < 0.002
     assert seen and seen[-1]["overall"] <= 100.0 + 1e-9 and {s["round"] for s in seen} == {0, 1, 2}
     assert rk4.options["loop"][1] < t[-1] - t[0]  # spliced at whole periods
+
+
+def test_learn_takes_a_demonstration_with_its_names_and_source():
+    demo = pcpg.default_demonstration(seed=0, arms="left")
+    moving = [n for n in demo.joint_names if demo[n].std() > 1e-6]
+    demo = demo.select(moving)
+    fit = pcpg.learn(demo, method="fourier")
+    assert fit.pattern.channel_names == tuple(moving)
+    assert fit.pattern.provenance["source"] == {k: v for k, v in demo.source.items()
+                                                if isinstance(v, (str, int, float, bool)) or v is None}
+    same = pcpg.learn(demo.time, demo.angles, demo.joint_names, method="fourier")
+    assert same.pattern.period == pytest.approx(fit.pattern.period, rel=1e-12)
+    with pytest.raises(pcpg.LearningError, match="takes no signals or names"):
+        pcpg.learn(demo, demo.angles)
+    with pytest.raises(pcpg.LearningError, match="signals are missing"):
+        pcpg.learn(demo.time)

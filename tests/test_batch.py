@@ -159,8 +159,10 @@ def test_cli_usage_errors(tmp_path, capsys):
         parser.parse_args(["learn-batch", str(tmp_path), "-o", "x", "--workers", "0"])
     args = parser.parse_args(["learn-batch", str(tmp_path), "-o", str(tmp_path / "o"), "--method", "fourier",
                               "--integrator", "auto"])
-    assert run(args) == 1
-    assert "--integrator does not apply to --method fourier" in capsys.readouterr().err
+    assert run(args) == 2
+    assert "--integrator applies to --method rsl or --method pool or --method afs, not to --method fourier" \
+        in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
-    with pytest.raises(pcpg.PcpgError, match="sets source itself"):
-        learn_batch(tmp_path, tmp_path / "o", progress=False, **{"source": {}})
+    with pytest.raises(pcpg.LearningError, match="max_rounds is an option of method 'rsl', not of 'fourier'"):
+        learn_batch(tmp_path, tmp_path / "o", progress=False, method="fourier", options={"max_rounds": 2})
+    assert not (tmp_path / "o").exists()

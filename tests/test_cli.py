@@ -144,6 +144,28 @@ def test_learn_other_methods(work, recording, method):
     assert pcpg.Pattern.load(out).provenance["method"] == method
 
 
+def test_learn_help_is_generated_from_the_options_classes():
+    """Every option of every method with a flag is listed, with the methods it applies to and the
+    default its class (and so the core's struct) holds."""
+    import dataclasses
+    import re
+
+    import pcpg
+    from pcpg.options import OPTIONS
+
+    r = run("learn", "--help")
+    assert r.returncode == 0
+    text = " ".join(r.stdout.split())
+    for method, cls in OPTIONS.items():
+        for f in dataclasses.fields(cls):
+            if f.metadata.get("cli"):
+                assert f"--{f.name.replace('_', '-')}" in text, f.name
+    assert re.search(r"--max-rounds N rsl: budget of repeated-suggestion rounds .*?\(default: "
+                     rf"{pcpg.RslOptions().max_rounds}\)", text)
+    assert re.search(r"--harmonics N afs, fourier: ", text)
+    assert "gains and initial_frequencies are set from Python" in text
+
+
 def test_learn_integrator_is_passed_on_and_refused_for_the_fit(work, recording):
     out = work / "auto.json"
     r = run("learn", recording[0], "--arms", "right", "--joints", "RShoulderPitch", "--integrator", "euler", "-o", out)
@@ -154,7 +176,12 @@ def test_learn_integrator_is_passed_on_and_refused_for_the_fit(work, recording):
     assert provenance["options"]["integrator"] == "euler"
     assert {r["integrator"] for r in provenance["rounds"]} == {"euler"}
     r = run("learn", recording[0], "--method", "fourier", "--integrator", "rk4", "-o", work / "no.json")
-    assert r.returncode == 1 and "--integrator does not apply to --method fourier" in r.stderr
+    assert r.returncode == 2 and "--integrator applies to --method rsl or --method pool or --method afs, not to " \
+        "--method fourier" in r.stderr
+    r = run("learn", recording[0], "--method", "fourier", "--max-rounds", "3", "-o", work / "no.json")
+    assert r.returncode == 2 and "--max-rounds applies to --method rsl, not to --method fourier" in r.stderr
+    r = run("learn", recording[0], "--method", "fourier", "--period", "-1", "-o", work / "no.json")
+    assert r.returncode == 2 and "--period must be > 0" in r.stderr
     assert not (work / "no.json").exists()
 
 

@@ -289,7 +289,7 @@ _BATCH_SCRIPT = textwrap.dedent("""
     import sys
     import pcpg
     if __name__ == "__main__":
-        pcpg.learn_batch(sys.argv[1], sys.argv[2], workers=1, progress=False, method="rsl", max_rounds=2)
+        pcpg.learn_batch(sys.argv[1], sys.argv[2], workers=1, progress=False, method="rsl", options={"max_rounds": 2})
 """)
 
 
@@ -314,7 +314,7 @@ def test_a_batch_killed_with_sigkill_resumes_with_complete_figures(tmp_path):
     finished = sorted(p.name for p in out.glob("*.pattern.json"))
     assert finished, "no pattern appeared before the kill"
     assert not (out / "summary.json").exists(), "the batch ended before the kill: nothing was tested"
-    report = pcpg.learn_batch(d, out, workers=1, progress=False, method="rsl", max_rounds=2)
+    report = pcpg.learn_batch(d, out, workers=1, progress=False, method="rsl", options={"max_rounds": 2})
     summary = json.loads((out / "summary.json").read_text())
     reused = [i for i in summary["items"] if i["status"] == "up to date"]
     assert reused, "the pattern finished before the kill was learned again"
@@ -346,7 +346,7 @@ def test_learn_batch_reports_a_recording_over_its_time_limit(recordings, tmp_pat
         again = pcpg.learn_batch(recordings, out, scheduler=addr, progress=False, timeout=1e-6, method="rsl")
         assert again.computed == 0 and again.items[0].status == "failed"  # same limit: not tried again
         longer = pcpg.learn_batch(recordings, out, scheduler=addr, progress=False, timeout=None, method="rsl",
-                                  max_rounds=2)
+                                  options={"max_rounds": 2})
         assert longer.computed == 1 and longer.items[0].status == "learned"
 
 
@@ -856,4 +856,6 @@ def test_learning_options_are_checked_against_their_bounds(options, says):
 
     t = np.arange(0.0, 10.0, 0.02)
     with pytest.raises(pcpg.LearningError, match=says):
-        pcpg.learn(t, np.sin(2 * np.pi * t), **options)
+        options = dict(options)
+        method = options.pop("method", None)
+        pcpg.learn(t, np.sin(2 * np.pi * t), method=method, options=options)

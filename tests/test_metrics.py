@@ -105,12 +105,12 @@ def test_waveform_error_is_zero_for_the_cycle_and_large_for_a_wrong_one():
 
     t = _t(10.0, 100.0)
     x = np.column_stack([np.sin(2 * np.pi * t), 0.5 * np.cos(2 * np.pi * 2 * t)])
-    fit = pcpg.learn(t, x, method="fourier", period=1.0).pattern
+    fit = pcpg.learn(t, x, method="fourier", options=dict(period=1.0)).pattern
     assert waveform_error(fit, t, x) < 2e-3  # linear interpolation of the samples at 100 Hz
     # the same cycle with the two joints' relation broken (one shift for all channels counts it)
     swapped = np.column_stack([x[:, 0], -x[:, 1]])
     assert waveform_error(fit, t, swapped) > 0.3
-    wrong = pcpg.learn(t, x, method="fourier", period=0.9).pattern
+    wrong = pcpg.learn(t, x, method="fourier", options=dict(period=0.9)).pattern
     assert waveform_error(wrong, t, x) > 0.1  # the fold at a wrong period smears the reference too
     with pytest.raises(pcpg.LearningError, match="shorter than one period"):
         waveform_error(fit, t[:50], x[:50])

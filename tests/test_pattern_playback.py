@@ -15,8 +15,8 @@ def learned():
     w = 2 * np.pi * 1.1
     t = np.linspace(0.0, 20.0, 1001)  # 22 whole periods: a fixed pool replays it with no seam
     x = 0.4 + 0.8 * np.sin(w * t) + 0.3 * np.sin(2 * w * t + 0.7)
-    return t, x, w, pcpg.learn(t, x, method="pool", oscillators=2, initial_frequencies=[0.9 * w, 2.1 * w],
-                               learn_time=300.0)
+    options = pcpg.PoolOptions(oscillators=2, initial_frequencies=[0.9 * w, 2.1 * w], learn_time=300.0)
+    return t, x, w, pcpg.learn(t, x, options=options)
 
 
 def test_pool_playback_reproduces_the_signal(learned):
@@ -132,7 +132,7 @@ def test_bad_learning_input_is_rejected_clearly(bad):
 def test_dt_too_large_for_the_highest_frequency():
     t = np.linspace(0, 10, 500)
     with pytest.raises(pcpg.LearningError, match="too large"):
-        pcpg.learn(t, np.sin(t), method="pool", initial_frequencies=[300.0], dt=0.01)
+        pcpg.learn(t, np.sin(t), method="pool", options=dict(initial_frequencies=[300.0], dt=0.01))
     with pytest.raises(ValueError, match="dt"):
         pcpg.PatternGenerator(pcpg.Pattern.from_components(1.0, {"a": (0, [(1, 1, 0)])}), dt=0.0)
 

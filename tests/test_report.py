@@ -140,7 +140,7 @@ def test_wrist_yaw_of_the_builtin_demonstration_is_held():
 def learned():
     """Two moving joints and a held one of the built-in demonstration, learned (RSL)."""
     demo = default_demonstration().select(["LShoulderPitch", "LElbowRoll", "LWristYaw"])
-    result = pcpg.learn(demo.time, demo.angles, list(demo.joint_names), method="rsl")
+    result = pcpg.learn(demo, method="rsl")
     return demo, result
 
 

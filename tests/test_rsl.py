@@ -36,7 +36,7 @@ def test_fixed_pool_misses_what_rsl_finds():
     w = 2 * np.pi * 1.2
     sig = harmonic_signal(w, (2, 3), (1.0, 0.7), (0.0, 1.0))
     t, x = _sampled(sig, 20.0, 50.0)
-    pool = pcpg.learn(t, x, method="pool", oscillators=8, learn_time=400.0)
+    pool = pcpg.learn(t, x, method="pool", options=dict(oscillators=8, learn_time=400.0))
     rsl = pcpg.learn(t, x)
     assert abs(rsl.pattern.fundamental / w - 1) < 0.005
     assert abs(pool.pattern.fundamental / w - 1) > 0.05
@@ -52,7 +52,7 @@ def test_many_harmonics_with_noise(seed):
     rate = max(30.0, 10 * n * f_hz)
     t, clean = _sampled(sig, 25.0, rate)
     noisy = clean + 0.05 * np.std(clean) * rng.normal(size=t.size)
-    result = pcpg.learn(t, noisy, seed=seed)
+    result = pcpg.learn(t, noisy, options=dict(seed=seed))
     assert abs(result.pattern.fundamental / w - 1) < 0.005
     assert signal_error(result.pattern, 0, sig, w) <= 0.05
 
@@ -71,7 +71,8 @@ def test_noisy_signals_are_learned_about_as_well_as_a_fit_given_the_true_period(
         t, clean = _sampled(sig, max(20.0, 15 / f_hz), max(30.0, 8 * max(ks) * f_hz))
         noisy = clean + 0.05 * np.std(clean) * rng.normal(size=t.size)
         rsl = pcpg.learn(t, noisy)
-        fit = pcpg.learn(t, noisy, method="fourier", period=2 * np.pi / w, harmonics=rsl.pattern.max_harmonic)
+        fit = pcpg.learn(t, noisy, options=pcpg.FourierOptions(period=2 * np.pi / w,
+                                                                harmonics=rsl.pattern.max_harmonic))
         ratios.append(signal_error(rsl.pattern, 0, sig, w) / signal_error(fit.pattern, 0, sig, w))
     assert np.median(ratios) <= 1.5 and max(ratios) <= 2.5, np.round(ratios, 2)
 
@@ -209,19 +210,21 @@ def test_the_logged_round_error_is_the_waveform_error():
 
 def test_auto_integrator_takes_rk4_only_for_rounds_with_fast_oscillators():
     t = np.arange(0.0, 20.0, 1 / 30)
-    slow = pcpg.learn(t, np.sin(2 * np.pi * 0.7 * t) + 0.3 * np.sin(2 * np.pi * 1.4 * t), integrator="auto")
+    auto = pcpg.RslOptions(integrator="auto")
+    slow = pcpg.learn(t, np.sin(2 * np.pi * 0.7 * t) + 0.3 * np.sin(2 * np.pi * 1.4 * t), options=auto)
     # round 0 spreads up to a quarter of 30 Hz (47 rad/s: 0.047 rad a step at 1 ms); the later
     # rounds hold 0.7 and 1.4 Hz only
     assert [r["integrator"] for r in slow.rounds] == ["euler"] * len(slow.rounds)
     rate = 200.0
     t = np.arange(0.0, 20.0, 1 / rate)
-    fast = pcpg.learn(t, sum(np.sin(2 * np.pi * 2.5 * k * t + k) / k for k in range(1, 7)), integrator="auto")
+    six = sum(np.sin(2 * np.pi * 2.5 * k * t + k) / k for k in range(1, 7))
+    fast = pcpg.learn(t, six, options=auto)
     assert fast.rounds[0]["integrator"] == "rk4"  # spread up to 50 Hz
     assert fast.rounds[-1]["integrator"] == "rk4"  # 6 x 2.5 Hz: 0.094 rad a step
-    euler = pcpg.learn(t, sum(np.sin(2 * np.pi * 2.5 * k * t + k) / k for k in range(1, 7)), integrator="euler")
+    euler = pcpg.learn(t, six, options=dict(integrator="euler"))
     assert {r["integrator"] for r in euler.rounds} == {"euler"}
-    pool = pcpg.learn(t, np.sin(2 * np.pi * 1.0 * t), method="pool", initial_frequencies=[6.0, 60.0],
-                      integrator="auto", learn_time=20.0)
+    pool = pcpg.learn(t, np.sin(2 * np.pi * 1.0 * t),
+                      options=pcpg.PoolOptions(initial_frequencies=[6.0, 60.0], integrator="auto", learn_time=20.0))
     assert pool.options["integrator"] == "rk4"
 
 
@@ -229,8 +232,8 @@ def test_deterministic_for_a_seed_and_progress_reported():
     t = np.arange(0.0, 15.0, 1 / 30)
     x = np.sin(2 * np.pi * 1.1 * t) + 0.2 * np.sin(2 * np.pi * 3.3 * t)
     seen = []
-    a = pcpg.learn(t, x, seed=4, progress=seen.append)
-    b = pcpg.learn(t, x, seed=4)
+    a = pcpg.learn(t, x, options=dict(seed=4), progress=seen.append)
+    b = pcpg.learn(t, x, options=dict(seed=4))
     assert a.pattern == b.pattern
     assert seen and seen[-1]["overall"] > seen[0]["overall"]
     assert {r["round"] for r in seen} == {r["round"] for r in a.rounds}

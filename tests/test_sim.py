@@ -215,7 +215,7 @@ def test_tracking_a_learned_drumming_pattern():
     import pcpg
 
     demo = pcpg.default_demonstration()
-    pattern = pcpg.learn(demo.time, demo.angles, demo.joint_names).pattern
+    pattern = pcpg.learn(demo).pattern
     m = simulate(pattern, 3.0).metrics
     for name, rms in m["rms_error_deg"].items():
         assert rms < 2.0, name

@@ -7,6 +7,7 @@ The pipeline: a recording -> :class:`Demonstration` -> :func:`learn` -> :class:`
 from __future__ import annotations
 
 from . import _core
+from ._version import __version__
 from .errors import (
     BatchError,
     DemonstrationError,
@@ -22,16 +23,22 @@ from .errors import (
 from .batch import BatchReport, learn_batch
 from .builtin_demo import default_demonstration, write_default_recording
 from .demonstration import Demonstration
-from .learning import LearnHistory, LearnResult, learn
+from .learned import LearnHistory, LearnResult
+from .learning import learn
 from .loaders import load_demonstration
+from .options import AfsOptions, FourierOptions, Gains, PoolOptions, RslOptions
 from .pattern import Pattern, PatternGenerator, Trajectory
 from .retarget import retarget_arms
 from .sim import Impulse, SimulationResult
 
-__version__ = "0.1.0"
 
 __all__ = [
+    "AfsOptions",
     "BatchReport",
+    "FourierOptions",
+    "Gains",
+    "PoolOptions",
+    "RslOptions",
     "Demonstration",
     "DemonstrationError",
     "default_demonstration",

@@ -9,7 +9,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['AdaptiveFourier', 'CoreError', 'History', 'Integrator', 'Learner', 'LearningGains', 'PATTERN_FORMAT_VERSION', 'Pattern', 'PatternGenerator', 'PeriodEstimate', 'PeriodOptions', 'Result', 'RslOptions', 'RslOutcome', 'RslRound', 'StopReason', 'compute_normalization', 'estimate_period', 'learn_rsl', 'make_afs_pattern', 'make_pattern']
+__all__: list[str] = ['AdaptiveFourier', 'AfsOptions', 'CoreError', 'History', 'Integrator', 'Learner', 'LearningGains', 'PATTERN_FORMAT_VERSION', 'Pattern', 'PatternGenerator', 'PeriodEstimate', 'PeriodOptions', 'Result', 'RslOptions', 'RslOutcome', 'RslRound', 'StopReason', 'compute_normalization', 'estimate_period', 'learn_rsl', 'make_afs_pattern', 'make_pattern']
 class CoreError(ValueError):
     """A call into the core failed: result (a Result), operation, and detail (the core's message)."""
     result: Result
@@ -717,11 +717,42 @@ class PatternGenerator:
     @property
     def velocity(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
         ...
+class AfsOptions:
+    """
+    Options of the AFS baseline (pcpg/afs.hpp); the defaults are the core's
+    """
+    integrator: Integrator
+    def __init__(self) -> None:
+        ...
+    @property
+    def coupling(self) -> float:
+        ...
+    @coupling.setter
+    def coupling(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def harmonics(self) -> int:
+        ...
+    @harmonics.setter
+    def harmonics(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def learning_rate(self) -> float:
+        ...
+    @learning_rate.setter
+    def learning_rate(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def reference_channel(self) -> int:
+        ...
+    @reference_channel.setter
+    def reference_channel(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
 class AdaptiveFourier:
     """
     Adaptive frequency phase oscillator with adaptive Fourier series (Petric, Gams, Ijspeert and Zlajpah, IJRR 2011)
     """
-    def __init__(self, channels: typing.SupportsInt | typing.SupportsIndex, harmonics: typing.SupportsInt | typing.SupportsIndex = 10, coupling: typing.SupportsFloat | typing.SupportsIndex = 5.0, learning_rate: typing.SupportsFloat | typing.SupportsIndex = 1.0, integrator: Integrator = ..., reference_channel: typing.SupportsInt | typing.SupportsIndex = 0) -> None:
+    def __init__(self, channels: typing.SupportsInt | typing.SupportsIndex, options: AfsOptions = ...) -> None:
         ...
     def __repr__(self) -> str:
         ...

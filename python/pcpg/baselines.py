@@ -32,25 +32,12 @@ import numpy as np
 
 from . import _core
 from .errors import LearningError, NoRhythmError
-from .learning import DEFAULT_BAND_HZ, LearnHistory, _check_dt, _INTEGRATORS, _version, resolve_integrator
+from ._version import __version__
+from .learned import LearnHistory
+from .options import DEFAULT_BAND_HZ, INTEGRATORS, AfsOptions, FourierOptions, check_dt, resolve_integrator
 from .pattern import Pattern
 
-__all__ = ["estimate_period", "fit_fourier", "AFS_DEFAULTS", "FOURIER_DEFAULTS"]
-
-#: Defaults of the AFS: M harmonics, coupling K, learning rate eta for the normalised signal (unit
-#: amplitude). K = 5, eta = 1 came out best of K in {3, 5, 10, 20}, eta in {1, 2} on the signals of
-#: benchmarks/compare.py (K = 20 makes the phase jitter under noise; the comparison shows both).
-AFS_DEFAULTS = dict(harmonics=10, coupling=5.0, learning_rate=1.0, initial_frequency=None,
-                    splice_fraction=0.4, tail_fraction=0.2)
-#: Defaults of the least-squares Fourier fit.
-FOURIER_DEFAULTS = dict(harmonics=10, period=None, min_periodicity=0.3)
-
-
-def _unknown(given: dict, known: dict, method: str) -> None:
-    unknown = set(given) - set(known)
-    if unknown:
-        raise LearningError(f"unknown options {sorted(unknown)} for method {method!r}; known: {sorted(known)}")
-
+__all__ = ["estimate_period", "fit_fourier", "learn_afs", "learn_fourier"]
 
 # ---------------------------------------------------------------------------------------------
 # AFS
@@ -83,74 +70,31 @@ def _best_splice(t, x, scale, period):
     return best[1], best[2]
 
 
-def learn_afs(t, x, names, mean, scale, ref, options, initial_frequencies, learn_time, progress, source,
-              **method_options):
+def learn_afs(t, x, names, mean, scale, ref, opts: AfsOptions, record: dict, progress, source):
     """The ``method="afs"`` branch of :func:`pcpg.learn`; returns (pattern, history, rounds).
 
-    Method options (``pcpg.learn(..., method="afs", harmonics=10, ...)``):
-
-    harmonics : int
-        M, the number of harmonics of the series (default 10).
-    coupling : float
-        K, the coupling of the error into phase and frequency (default 5).
-    learning_rate : float
-        eta, the learning rate of the coefficients (1/s, default 1).
-    initial_frequency : float, optional
-        Omega at the start (rad/s); default the geometric middle of ``band`` (or
-        ``initial_frequencies`` of :func:`pcpg.learn` when given as one value).
-    splice_fraction : float
-        The recording is replayed whole for this fraction of ``learn_time``; then over a window of
-        a whole number of the learned periods placed where the seam is smallest (a seam where the
-        loop wraps otherwise kicks the phase once per loop). 1 keeps the whole recording.
-    tail_fraction : float
-        The pattern is built from the frequency and coefficients averaged over this last fraction
-        of ``learn_time`` (default 0.2; 0: the final state; at most the part after the splice),
-        so that noise in the signal, which makes them jitter, does not decide the result.
+    ``opts`` (:class:`pcpg.options.AfsOptions`) documents every option; ``record`` (the options as
+    plain values) receives what is resolved here and goes into the pattern's provenance.
     """
-    _unknown(method_options, AFS_DEFAULTS, "afs")
-    o = dict(AFS_DEFAULTS, **method_options)
     C = x.shape[1]
-    m = int(o["harmonics"])
-    if m < 1:
-        raise LearningError(f"harmonics must be >= 1, got {o['harmonics']}")
-    for key in ("coupling", "learning_rate"):
-        if not (np.isfinite(o[key]) and o[key] >= 0):
-            raise LearningError(f"{key} must be finite and >= 0, got {o[key]!r}")
-    w0 = o["initial_frequency"]
-    if w0 is None and initial_frequencies is not None:
-        w = np.atleast_1d(np.asarray(initial_frequencies, dtype=float)).reshape(-1)
-        if w.size != 1:
-            raise LearningError("method 'afs' has one oscillator: give initial_frequency (rad/s) or one initial frequency")
-        w0 = float(w[0])
+    m = opts.harmonics
+    w0 = opts.initial_frequency
     if w0 is None:
-        lo, hi = options["band"]
-        if not 0 < lo < hi:
-            raise LearningError(f"band must satisfy 0 < low < high (Hz), got {options['band']}")
+        lo, hi = opts.band
         w0 = 2 * np.pi * math.sqrt(lo * hi)
-    w0 = float(w0)
-    if not (np.isfinite(w0) and w0 > 0):
-        raise LearningError(f"initial_frequency must be finite and > 0 rad/s, got {w0!r}")
-    if not (np.isfinite(learn_time) and learn_time > 0):
-        raise LearningError(f"learn_time must be > 0 s, got {learn_time!r}")
-    split = float(o["splice_fraction"])
-    if not 0 < split <= 1:
-        raise LearningError(f"splice_fraction must lie in (0, 1], got {split!r}")
-    tail_fraction = float(o["tail_fraction"])
-    if not 0 <= tail_fraction < 1:
-        raise LearningError(f"tail_fraction must lie in [0, 1), got {tail_fraction!r}")
-    dt = float(options["dt"])
+    learn_time, split, tail_fraction, dt = opts.learn_time, opts.splice_fraction, opts.tail_fraction, opts.dt
     # the fastest term of the series turns at m w0 (the phase oscillator itself at w0)
-    options["integrator"] = resolve_integrator(options["integrator"], m * w0, dt)
-    _check_dt(dt, 2 * w0, options["integrator"])
-    options.update(harmonics=m, coupling=float(o["coupling"]), learning_rate=float(o["learning_rate"]),
-                   initial_frequency=w0, splice_fraction=split, tail_fraction=tail_fraction,
-                   learn_time=float(learn_time))
+    integrator = resolve_integrator(opts.integrator, m * w0, dt)
+    check_dt(dt, 2 * w0, integrator)
+    record.update(integrator=integrator, initial_frequency=w0)
 
-    afs = _core.AdaptiveFourier(C, m, float(o["coupling"]), float(o["learning_rate"]),
-                                _INTEGRATORS[options["integrator"]], int(ref))
+    core_options = _core.AfsOptions()
+    core_options.harmonics, core_options.coupling, core_options.learning_rate = m, opts.coupling, opts.learning_rate
+    core_options.integrator, core_options.reference_channel = INTEGRATORS[integrator], int(ref)
+    afs = _core.AdaptiveFourier(C, core_options)
     afs.set_normalization(mean, scale)
     afs.set_start(w0, 0.0)
-    record = float(options["record_interval"])
+    record_interval = opts.record_interval
     histories = []
     done = 0.0
     full = float(t[-1] - t[0])
@@ -161,7 +105,7 @@ def learn_afs(t, x, names, mean, scale, ref, options, initial_frequencies, learn
                 progress({"stage": "learn", "round": stage, "simulated": d, "total": total, "overall": done + d})
             return True
         try:
-            h = afs.integrate(t, x, float(duration), dt, record, start, length if length < full else 0.0,
+            h = afs.integrate(t, x, float(duration), dt, record_interval, start, length if length < full else 0.0,
                               report if progress else None, min(duration, max(1.0, duration / 100)), offset)
         except _core.CoreError as exc:
             raise LearningError(exc.detail) from None
@@ -202,8 +146,8 @@ def learn_afs(t, x, names, mean, scale, ref, options, initial_frequencies, learn
         w_mean = float(np.mean(np.concatenate(freq)))
         if w_mean > 0:
             afs.set_state(afs.phase, w_mean, sums[1] / n, sums[2] / n)
-    options["loop"] = loop
-    provenance = {"method": "afs", "options": options, "source": dict(source or {}), "pcpg_version": _version()}
+    record["loop"] = loop
+    provenance = {"method": "afs", "options": record, "source": dict(source or {}), "pcpg_version": __version__}
     try:
         core = _core.make_afs_pattern(afs, names, json.dumps(provenance), 0.0)
     except ValueError as exc:
@@ -328,32 +272,26 @@ def fit_fourier(time, signals, period: float, harmonics: int = 10):
     return offsets, comps
 
 
-def learn_fourier(t, x, names, options, progress, source, **method_options):
+def learn_fourier(t, x, names, opts: FourierOptions, record: dict, progress, source):
     """The ``method="fourier"`` branch of :func:`pcpg.learn`; returns (pattern, history, rounds).
 
-    Method options: ``period`` (s; estimated with :func:`estimate_period` when None),
-    ``harmonics`` (default 10, capped at 90 % of the Nyquist frequency), ``min_periodicity``.
+    ``opts`` (:class:`pcpg.options.FourierOptions`): ``period`` (s; estimated with
+    :func:`estimate_period` when None), ``harmonics`` (capped at 90 % of the Nyquist frequency),
+    ``min_periodicity``; ``record`` receives the period used and goes into the provenance.
     """
-    _unknown(method_options, FOURIER_DEFAULTS, "fourier")
-    o = dict(FOURIER_DEFAULTS, **method_options)
-    m = int(o["harmonics"])
-    if m < 1:
-        raise LearningError(f"harmonics must be >= 1, got {o['harmonics']}")
+    m = opts.harmonics
     periodicity = None
-    if o["period"] is None:
+    if opts.period is None:
         if progress is not None:
             progress({"stage": "period", "round": 0, "simulated": 0.0, "total": 1.0})
-        period, periodicity = estimate_period(t, x, options["band"], min_periodicity=float(o["min_periodicity"]))
+        period, periodicity = estimate_period(t, x, opts.band, min_periodicity=opts.min_periodicity)
     else:
-        period = float(o["period"])
-        if not (np.isfinite(period) and period > 0):
-            raise LearningError(f"period must be a finite time > 0 s, got {o['period']!r}")
+        period = opts.period
         if period > (t[-1] - t[0]):
             raise LearningError(f"period {period} s is longer than the recording ({t[-1] - t[0]:.2f} s)")
     offsets, comps = fit_fourier(t, x, period, m)
-    options.update(harmonics=m, period=float(period), periodicity=periodicity,
-                   estimated_period=o["period"] is None)
-    provenance = {"method": "fourier", "options": options, "source": dict(source or {}), "pcpg_version": _version()}
+    record.update(period=float(period), periodicity=periodicity, estimated_period=opts.period is None)
+    provenance = {"method": "fourier", "options": record, "source": dict(source or {}), "pcpg_version": __version__}
     channels = {n: (float(off), [tuple(row) for row in comp if row[1] > 0])
                 for n, off, comp in zip(names, offsets, comps)}
     pattern = Pattern.from_components(2 * np.pi / period, channels, provenance)

@@ -46,7 +46,6 @@ SUMMARY_JSON = "summary.json"
 SUMMARY_CSV = "summary.csv"
 _PATTERN_SUFFIX = ".pattern.json"
 _MANIFEST_VERSION = 1
-_RESERVED = {"progress", "source"}
 
 # Statuses of a recording in a report.
 LEARNED, UP_TO_DATE, DUPLICATE, FAILED = "learned", "up to date", "duplicate", "failed"
@@ -215,8 +214,9 @@ def learn_recording(name: str, data: bytes, load_options: dict, learn_options: d
                 fh.write(data)
             demo = load_demonstration(path, **load_options)
         src = dict(source, format=demo.source.get("format"), frames=demo.n_frames)
-        result = learn(demo.time, demo.angles, list(demo.joint_names), source=src,
-                       progress=progress if timeout is not None else None, **learn_options)
+        options = {k: v for k, v in learn_options.items() if k != "method"}
+        result = learn(demo, method=learn_options["method"], options=options, source=src,
+                       progress=progress if timeout is not None else None)
     except _TimedOut:
         return _timed_out(timeout, time.perf_counter() - started)
     except PcpgError as exc:
@@ -479,9 +479,10 @@ def _entry_figures(entry: dict) -> dict:
     return out
 
 
-def learn_batch(directory, output_dir, *, workers: int | None = None, scheduler: str | None = None,
-                pattern: str | None = None, load_options: dict | None = None, progress: TextIO | bool | None = True,
-                timeout: float | None = DEFAULT_TIMEOUT, **learn_options) -> BatchReport:
+def learn_batch(directory, output_dir, *, method: str | None = None, options: Any = None,
+                workers: int | None = None, scheduler: str | None = None, pattern: str | None = None,
+                load_options: dict | None = None, progress: TextIO | bool | None = True,
+                timeout: float | None = DEFAULT_TIMEOUT) -> BatchReport:
     """Learn every recording under ``directory`` in parallel; write patterns and a summary.
 
     Parameters
@@ -511,10 +512,11 @@ def learn_batch(directory, output_dir, *, workers: int | None = None, scheduler:
         Seconds one recording may take (default :data:`DEFAULT_TIMEOUT`, at most
         :data:`MAX_TIMEOUT`; None: no limit). A recording over the limit is reported as failed
         ("timed out"); a rerun tries it again only with a larger limit.
-    **learn_options
-        Keyword arguments of :func:`pcpg.learn` (``method``, ``max_rounds``...). They, the load
-        options and the pcpg version make the options key stored in every pattern's provenance
-        (``source.batch_options``) next to the recording's ``source.sha256``.
+    method, options
+        As for :func:`pcpg.learn`: the method and its options (a :mod:`pcpg.options` object or a
+        dict of its fields), checked before any work. They (every option, defaults included), the
+        load options and the pcpg version make the options key stored in every pattern's
+        provenance (``source.batch_options``) next to the recording's ``source.sha256``.
 
     Returns
     -------
@@ -539,12 +541,12 @@ def learn_batch(directory, output_dir, *, workers: int | None = None, scheduler:
     output_dir = Path(output_dir)
     from .errors import BatchError, InputFileError, PcpgError
 
+    from .options import resolve_options
+
+    learn_options = resolve_options(method, options).to_dict()  # a wrong option fails before any work
     if not directory.is_dir():
         raise PcpgError(f"{directory}: no such directory")
     check_output_folder(directory, output_dir)
-    bad = _RESERVED & set(learn_options)
-    if bad:
-        raise PcpgError(f"learn_batch sets {', '.join(sorted(bad))} itself; do not pass it")
     if timeout is not None:
         timeout = _number(timeout)
         if timeout is None or not 0 < timeout <= MAX_TIMEOUT:
@@ -552,10 +554,9 @@ def learn_batch(directory, output_dir, *, workers: int | None = None, scheduler:
     load_options = dict(load_options or {})
     try:
         key = _options_key(load_options, learn_options)
-        json.dumps(learn_options)
         json.dumps(load_options)
     except TypeError as exc:
-        raise PcpgError(f"learn and load options must be plain values (JSON): {exc}") from None
+        raise PcpgError(f"load options must be plain values (JSON): {exc}") from None
     stream = sys.stderr if progress is True else (progress or None)
 
     recordings, ignored = _find(directory, output_dir, pattern)
@@ -769,13 +770,9 @@ def add_parser(subparsers, parents: Iterable[argparse.ArgumentParser] = ()) -> a
     p.add_argument("--format", choices=FORMATS, help="recording format (default: detected per file)")
     p.add_argument("--arms", choices=("left", "right", "both"), default="both", help="NAO arms to learn (default: both)")
     p.add_argument("--mirror", action="store_true", help="the robot mirrors the person")
-    p.add_argument("--method", choices=("rsl", "pool", "afs", "fourier"), default="rsl",
-                   help="learning method (default: rsl)")
-    p.add_argument("--integrator", choices=("rk4", "auto", "euler"), default=None,
-                   help="oscillator integration (rsl, pool, afs; default rk4); auto is about three times "
-                        "faster on joint motion")
-    from .cli import add_loader_arguments
+    from .cli import add_learning_arguments, add_loader_arguments
 
+    add_learning_arguments(p)
     add_loader_arguments(p)
     p.add_argument("--timeout", type=_timeout, default=DEFAULT_TIMEOUT, metavar="SECONDS",
                    help=f"time limit per recording; one that takes longer is reported as failed "
@@ -822,17 +819,17 @@ def run(args) -> int:
     from .cli import cli_message, loader_options
 
     load.update(loader_options(args))
-    learn_options = {"method": args.method}
-    if getattr(args, "integrator", None) is not None:
-        if args.method == "fourier":
-            print("pcpg learn-batch: error: --integrator does not apply to --method fourier (an offline fit)",
-                  file=sys.stderr, flush=True)
-            return 1
-        learn_options["integrator"] = args.integrator
+    from .cli import EXIT_USAGE, _UsageError, learning_options
+
+    try:
+        options = learning_options(args)
+    except _UsageError as exc:
+        print(f"pcpg learn-batch: error: {exc}", file=sys.stderr, flush=True)
+        return EXIT_USAGE
     try:
         report = learn_batch(args.directory, args.output, workers=args.workers, scheduler=args.scheduler,
                              pattern=args.pattern, load_options=load, progress=verbosity >= 0 and sys.stderr,
-                             timeout=getattr(args, "timeout", DEFAULT_TIMEOUT), **learn_options)
+                             timeout=getattr(args, "timeout", DEFAULT_TIMEOUT), options=options)
     except (PcpgError, OSError) as exc:
         print(f"pcpg learn-batch: error: {cli_message(_one_line(exc))}", file=sys.stderr, flush=True)
         return 1

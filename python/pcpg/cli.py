@@ -35,8 +35,6 @@ from typing import Callable, Iterator, Sequence, TextIO
 __all__ = ["main", "build_parser", "Progress", "EXIT_OK", "EXIT_FAILURE", "EXIT_USAGE"]
 
 EXIT_OK, EXIT_FAILURE, EXIT_USAGE = 0, 1, 2
-#: Learning methods of :func:`pcpg.learn` offered by ``pcpg learn --method``.
-METHODS = ("rsl", "pool", "afs", "fourier")
 _PROG = "pcpg"
 
 
@@ -230,6 +228,10 @@ class _UserError(Exception):
     """A problem with the command's arguments or files (exit 1), raised by the command line."""
 
 
+class _UsageError(_UserError):
+    """A flag's value or a flag of another method (exit 2, as argparse's own usage errors)."""
+
+
 # ---------------------------------------------------------------------------------------------
 # shared pieces
 # ---------------------------------------------------------------------------------------------
@@ -245,17 +247,6 @@ def _positive(kind: type = float, allow_zero: bool = False) -> Callable[[str], f
 
     parse.__name__ = kind.__name__
     return parse
-
-
-#: Largest ``pcpg learn --max-rounds`` (each round learns for about 100 periods).
-MAX_ROUNDS = 100
-
-
-def _rounds(text: str) -> int:
-    value = _positive(int)(text)
-    if value > MAX_ROUNDS:
-        raise argparse.ArgumentTypeError(f"must be <= {MAX_ROUNDS}, got {text}")
-    return value
 
 
 def _seed(text: str) -> int:
@@ -304,6 +295,82 @@ def _check_output_file(path: Path) -> None:
     from ._files import check_output_file
 
     check_output_file(path)
+
+
+#: How a learning option of :mod:`pcpg.options` is parsed on the command line (its ``cli`` metadata).
+_OPTION_TYPES = {"int": int, "float": float, "str": str, "band": _band}
+
+
+def _learning_fields() -> dict:
+    """Every learning option with a flag: name -> (dataclass field, the methods that have it), in
+    the order of pcpg.options.OPTIONS."""
+    import dataclasses
+
+    from .options import OPTIONS
+
+    out: dict = {}
+    for method, cls in OPTIONS.items():
+        for f in dataclasses.fields(cls):
+            if f.metadata.get("cli"):
+                out.setdefault(f.name, (f, []))[1].append(method)
+    return out
+
+
+def _shown(value) -> str:
+    if isinstance(value, tuple):
+        return ",".join(f"{v:g}" for v in value)
+    return f"{value:g}" if isinstance(value, float) else str(value)
+
+
+def add_learning_arguments(p) -> None:
+    """``--method`` and one flag per learning option of :mod:`pcpg.options` (``pcpg learn`` and
+    ``learn-batch``): help, metavar and defaults come from the options classes."""
+    from .options import OPTIONS
+
+    g = p.add_argument_group(
+        "learning (pcpg.options; each flag names the methods it applies to, another method refuses it; "
+        "gains and initial_frequencies are set from Python)")
+    g.add_argument("--method", choices=tuple(OPTIONS), default="rsl",
+                   help="rsl: repeated suggestion learning (default); pool: one fixed oscillator pool "
+                        "(Righetti & Ijspeert 2006); afs: adaptive Fourier series baseline (Petric et al. 2011); "
+                        "fourier: offline least-squares Fourier fit baseline")
+    for name, (f, methods) in _learning_fields().items():
+        kind = f.metadata["cli"]
+        defaults = {m: getattr(OPTIONS[m](), name) for m in methods}
+        if all(v is None for v in defaults.values()):
+            default = ""
+        elif len({_shown(v) for v in defaults.values()}) == 1:
+            default = f" (default: {_shown(next(iter(defaults.values())))})"
+        else:
+            default = " (default: " + ", ".join(f"{m} {_shown(v)}" for m, v in defaults.items()) + ")"
+        where = "all methods" if len(methods) == len(OPTIONS) else ", ".join(methods)
+        kw = dict(choices=("rk4", "auto", "euler")) if kind == "integrator" else dict(type=_OPTION_TYPES[kind])
+        g.add_argument("--" + name.replace("_", "-"), dest=f"learn_{name}", default=None,
+                       metavar=f.metadata.get("metavar"), help=f"{where}: {f.metadata['help']}{default}", **kw)
+
+
+def learning_options(args):
+    """The options object of ``args.method`` from the learning flags given (pcpg.options checks the
+    values); a flag of another method is refused."""
+    import re
+
+    from .errors import LearningError
+    from .options import resolve_options
+
+    given = {name: getattr(args, f"learn_{name}") for name in _learning_fields()
+             if getattr(args, f"learn_{name}", None) is not None}
+    if str(given.get("reference_channel", "")).isdigit():  # an index rather than a joint name
+        given["reference_channel"] = int(given["reference_channel"])
+    fields = _learning_fields()
+    for name in given:
+        if args.method not in fields[name][1]:
+            owners = " or ".join(f"--method {m}" for m in fields[name][1])
+            raise _UsageError(f"--{name.replace('_', '-')} applies to {owners}, not to --method {args.method}")
+    try:
+        return resolve_options(args.method, given)
+    except LearningError as exc:
+        text = re.sub(r"\b(" + "|".join(given) + r")\b", lambda m: "--" + m.group(1).replace("_", "-"), str(exc))
+        raise _UsageError(text) from None
 
 
 #: The loader options ``pcpg learn`` and ``learn-batch`` offer as flags (keyword of
@@ -520,16 +587,15 @@ def rounds_table(rounds: Sequence[dict], width: int | None = None, full: bool = 
     return "\n".join(lines)
 
 
-def _learn(demo, method: str, console: Console, **options):
-    """Run pcpg.learn on a Demonstration with a progress bar; return the LearnResult."""
+def _learn(demo, options, console: Console):
+    """Run pcpg.learn on a Demonstration with its options (pcpg.options) and a progress bar; return
+    the LearnResult."""
     from .learning import learn
 
     progress = Progress(console.err, enabled=not console.quiet)
-    source = {k: v for k, v in demo.source.items() if isinstance(v, (str, int, float, bool)) or v is None}
     ok = False
     try:
-        result = learn(demo.time, demo.angles, list(demo.joint_names), method=method, progress=progress,
-                       source=source, **options)
+        result = learn(demo, options=options, progress=progress)
         ok = True
     finally:
         progress.close(ok)
@@ -608,6 +674,7 @@ def cmd_learn(args, console: Console) -> int:
     from .loaders import load_demonstration
 
     t0 = time.perf_counter()
+    options = learning_options(args)  # before any work
     out = Path(args.output)
     if out.is_dir():
         raise _UserError(f"-o {out}: is a directory; give a file name such as {out / 'pattern.json'}")
@@ -627,23 +694,8 @@ def cmd_learn(args, console: Console) -> int:
     console.detail(f"cleaning: {json.dumps(demo.cleaning, default=str)}")
     from .errors import LearningError, NoRhythmError
 
-    options = {}
-    if args.band is not None:
-        options["band"] = args.band
-    if args.max_rounds is not None:
-        options["max_rounds"] = args.max_rounds
-    if args.tolerance is not None:
-        options["tolerance"] = args.tolerance
-    if options and args.method != "rsl":
-        unused = [k for k in options if k != "band"]
-        if unused:
-            raise _UserError(f"--{unused[0].replace('_', '-')} applies to --method rsl only")
-    if args.integrator is not None:
-        if args.method == "fourier":
-            raise _UserError("--integrator does not apply to --method fourier (an offline fit)")
-        options["integrator"] = args.integrator
     try:
-        result = _learn(demo, args.method, console, **options)
+        result = _learn(demo, options, console)
     except LearningError as exc:
         hint = ""
         if args.method == "rsl" and (isinstance(exc, NoRhythmError) or "periods" in str(exc)):
@@ -687,12 +739,12 @@ def _failure_report(report_dir: Path, demo, reason: str, args, console: Console)
     """Write the report of a demonstration that could not be learned and say where it is. A failure
     to write it is told on stderr and does not hide the learning error."""
     from . import report as _report
-    from .learning import DEFAULT_BAND_HZ
+    from .options import DEFAULT_BAND_HZ
 
     try:
         with atomic_directory(report_dir) as tmp_dir:
             html = _report.write_failure_report(tmp_dir, demonstration=demo, reason=reason,
-                                                band=args.band or DEFAULT_BAND_HZ, method=args.method,
+                                                band=args.learn_band or DEFAULT_BAND_HZ, method=args.method,
                                                 title=f"pcpg: learning {Path(args.recording).name} failed")
     except Exception as exc:  # noqa: BLE001 - the learning error is the one to report
         if console.verbose:
@@ -1045,7 +1097,7 @@ def cmd_demo(args, console: Console) -> int:
             console.info("      " + line)
         t = time.perf_counter()
         step(3, "learning (repeated suggestion) ...")
-        result = _learn(learned_demo, "rsl", console)
+        result = _learn(learned_demo, None, console)
         timings["learn"] = time.perf_counter() - t
         result.pattern.save(tmp / "pattern.json")
         if result.rounds:
@@ -1142,20 +1194,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--mirror", action="store_true", help="the robot mirrors the person (its left follows their right)")
     p.add_argument("--joints", type=_joint_list, metavar="J,...",
                    help="only these joints, e.g. LShoulderPitch,LElbowRoll; a name without L/R means both sides")
-    p.add_argument("--method", choices=METHODS, default="rsl",
-                   help="rsl: repeated suggestion learning (default); pool: one fixed oscillator pool "
-                        "(Righetti & Ijspeert 2006); afs: adaptive Fourier series baseline (Petric et al. 2011); "
-                        "fourier: offline least-squares Fourier fit baseline")
-    g = p.add_argument_group("learning (rsl)")
-    g.add_argument("--band", type=_band, metavar="LOW,HIGH",
-                   help="plausible band of the fundamental in Hz (default: 0.2,5)")
-    g.add_argument("--max-rounds", type=_rounds, metavar="N", help=f"budget of rounds (default: 6, at most {MAX_ROUNDS})")
-    g.add_argument("--tolerance", type=_positive(), metavar="X",
-                   help="waveform error under which the rounds may stop (default: 0.05)")
-    p.add_argument("--integrator", choices=("rk4", "auto", "euler"), default=None,
-                   help="oscillator integration (rsl, pool, afs): rk4 (default): accurate on fast harmonics; "
-                        "auto: Euler where the oscillators turn slowly, about three times faster on joint motion; "
-                        "euler")
+    add_learning_arguments(p)
     add_loader_arguments(p)
     p.add_argument("-o", "--output", default="pattern.json", metavar="PATTERN.json",
                    help="pattern file to write (default: pattern.json)")
@@ -1286,7 +1325,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.command in ("learn", "learn-batch"):
             message = cli_message(message)  # name the flags, not the Python keywords
         print(f"{_PROG} {args.command}: error: {kind}{_one_line(message)}", file=console.err, flush=True)
-        return EXIT_FAILURE
+        return EXIT_USAGE if isinstance(exc, _UsageError) else EXIT_FAILURE
     except KeyboardInterrupt:
         print(f"\n{_PROG} {args.command}: interrupted", file=console.err, flush=True)
         return 130

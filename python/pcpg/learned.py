@@ -1,0 +1,72 @@
+"""What :func:`pcpg.learn` returns: :class:`LearnResult` and its :class:`LearnHistory`."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .pattern import Pattern
+
+__all__ = ["LearnResult", "LearnHistory"]
+
+
+@dataclass(frozen=True)
+class LearnHistory:
+    """Learner state over simulated time (decimated).
+
+    Attributes
+    ----------
+    time : ndarray, shape (R,)
+        Simulated time of each record (s), counted over all rounds.
+    frequency, amplitude, phase : ndarray, shape (R, M)
+        Per oscillator: frequency (rad/s), amplitude (channel units), phase offset (rad).
+        Oscillators that do not exist in a record's round are NaN.
+    offset : ndarray, shape (R, C)
+        Learned offset per channel (channel units).
+    channel : ndarray of int, shape (M,)
+        Channel of each oscillator column.
+    """
+
+    time: np.ndarray
+    frequency: np.ndarray
+    amplitude: np.ndarray
+    phase: np.ndarray
+    offset: np.ndarray
+    channel: np.ndarray
+
+
+@dataclass(frozen=True)
+class LearnResult:
+    """What :func:`learn` returns.
+
+    Attributes
+    ----------
+    pattern : Pattern
+        The learned model.
+    history : LearnHistory
+        Frequencies and amplitudes over simulated time.
+    rounds : list of dict
+        One record per repeated-suggestion round (empty for ``method="pool"``): oscillators and
+        frequencies started and kept, amplitudes, harmonics, fundamental (rad/s), ``error`` (the
+        waveform error against the mean of the last five periods, which decides when to stop),
+        ``loop_error`` (against the mean of every period of the loop, which chooses the kept
+        round, ``best``, on a steady beat), tempo deviation, whether a resampled copy was
+        learned, integrator, and the ``decision`` that followed.
+    options : dict
+        The options used as plain values, defaults included (the method's options object's
+        ``to_dict()``), with what learning resolved: the integrator ``"auto"`` chose, the
+        reference channel's name, an estimated period. The pattern's provenance stores the same.
+    wall_time : float
+        Seconds of computation.
+    """
+
+    pattern: Pattern
+    history: LearnHistory
+    rounds: list = field(default_factory=list)
+    options: dict = field(default_factory=dict)
+    wall_time: float = 0.0
+
+    def __repr__(self) -> str:
+        return (f"LearnResult({self.pattern!r}, rounds={len(self.rounds)}, "
+                f"wall_time={self.wall_time:.2f} s)")
