@@ -91,16 +91,15 @@ def main(argv=None):
     args = ap.parse_args(argv)
 
     from nao_helpers import FakeRobot
-    from sim_helpers import make_pattern
-
     from pcpg.nao_runner import start_pose
+    from pcpg.testing import drum_pattern
 
-    pattern = make_pattern()
+    pattern = drum_pattern()
     names = list(pattern.channel_names)
     start = start_pose(pattern)
     results = {"machine": {"python": sys.version.split()[0], "platform": platform.platform(),
                            "cpus": os.cpu_count()},
-               "rate_hz": args.rate, "seconds": args.seconds, "pattern": "tests/sim_helpers drumming, 10 joints"}
+               "rate_hz": args.rate, "seconds": args.seconds, "pattern": "pcpg.testing.drum_pattern, 10 joints"}
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         path = tmp / "drum.json"

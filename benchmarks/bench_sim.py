@@ -22,10 +22,8 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import platform
 import statistics
-import sys
 import time
 from pathlib import Path
 
@@ -35,12 +33,9 @@ HERE = Path(__file__).resolve().parent
 
 
 def drumming_pattern():
-    import pcpg
+    from pcpg.testing import drum_pattern  # the same drumming pattern the tests use
 
-    sys.path.insert(0, str(HERE.parent / "tests"))
-    from sim_helpers import drum_components  # the same drumming pattern the tests use
-
-    return pcpg.Pattern.from_components(2 * math.pi * 1.7, drum_components())
+    return drum_pattern()
 
 
 def bench_dart(seconds, dynamics):

@@ -23,34 +23,8 @@ def has_dartpy() -> bool:
 
 needs_dart = pytest.mark.skipif(not has_dartpy(), reason="dartpy is not installed")
 
-# Drumming: both arms anti-phase, ~1.7 Hz; shoulder pitch and elbow roll carry most of the
-# motion (they lift and drop the sticks together), the other joints move a little.
-DRUM_HZ = 1.7
-DRUM_COMPONENTS = {
-    # name: (offset, [(k, amplitude, phase), ...])   left arm
-    "LShoulderPitch": (0.95, [(1, 0.22, 0.0), (2, 0.04, 0.6), (3, 0.015, 1.1)]),
-    "LShoulderRoll": (0.12, [(1, 0.03, 0.3)]),
-    "LElbowYaw": (-1.45, [(1, 0.05, 0.2)]),
-    "LElbowRoll": (-1.0, [(1, 0.25, 0.0), (2, 0.05, 0.6), (3, 0.02, 1.1)]),
-    "LWristYaw": (0.0, [(1, 0.08, 0.4)]),
-}
-
-
-def drum_components():
-    """Components of both arms: the right arm mirrors the left and runs half a cycle later."""
-    comps = dict(DRUM_COMPONENTS)
-    mirror = {"ShoulderPitch": 1.0, "ShoulderRoll": -1.0, "ElbowYaw": -1.0, "ElbowRoll": -1.0,
-              "WristYaw": -1.0}
-    for name, (off, parts) in DRUM_COMPONENTS.items():
-        base = name[1:]
-        s = mirror[base]
-        right = []
-        for k, a, p in parts:
-            # half a cycle later; a mirrored (negated) component is the same one shifted by pi
-            shift = k * math.pi + (math.pi if s < 0 else 0.0)
-            right.append((k, a, math.remainder(p + shift, 2 * math.pi)))
-        comps["R" + base] = (s * off if base != "ShoulderPitch" else off, right)
-    return comps
+# The drumming pattern of the tests and benchmarks (both arms anti-phase, ~1.7 Hz): pcpg.testing.
+from pcpg.testing import DRUM_COMPONENTS, DRUM_HZ, drum_components  # noqa: E402,F401
 
 
 class DoublePattern:

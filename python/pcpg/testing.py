@@ -1,4 +1,5 @@
-"""``pcpg.testing``: generated signals with a known answer, for the tests and the benchmarks.
+"""``pcpg.testing``: generated signals and patterns with a known answer, for the tests and the
+benchmarks.
 
 A generated signal is a function of time whose period and shape are known exactly;
 :func:`signal_error` judges a learned Pattern against that clean shape with the project's one
@@ -8,11 +9,13 @@ real recording (:func:`pcpg.metrics.waveform_error`) measure the same thing.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .metrics import cycle_error
 
-__all__ = ["harmonic_signal", "phase_of_fundamental", "signal_error"]
+__all__ = ["harmonic_signal", "phase_of_fundamental", "signal_error", "drum_components", "drum_pattern", "DRUM_HZ"]
 
 
 def harmonic_signal(w, harmonics, amplitudes, phases, offset=0.0):
@@ -43,3 +46,40 @@ def phase_of_fundamental(pattern, channel) -> float:
         if int(k) == 1:
             return float(p)
     raise ValueError(f"channel {channel!r} has no fundamental component")
+
+
+# Drumming: both arms anti-phase, ~1.7 Hz; shoulder pitch and elbow roll carry most of the
+# motion (they lift and drop the sticks together), the other joints move a little.
+DRUM_HZ = 1.7
+DRUM_COMPONENTS = {
+    # name: (offset, [(k, amplitude, phase), ...])   left arm
+    "LShoulderPitch": (0.95, [(1, 0.22, 0.0), (2, 0.04, 0.6), (3, 0.015, 1.1)]),
+    "LShoulderRoll": (0.12, [(1, 0.03, 0.3)]),
+    "LElbowYaw": (-1.45, [(1, 0.05, 0.2)]),
+    "LElbowRoll": (-1.0, [(1, 0.25, 0.0), (2, 0.05, 0.6), (3, 0.02, 1.1)]),
+    "LWristYaw": (0.0, [(1, 0.08, 0.4)]),
+}
+
+
+def drum_components():
+    """Components of both arms: the right arm mirrors the left and runs half a cycle later."""
+    comps = dict(DRUM_COMPONENTS)
+    mirror = {"ShoulderPitch": 1.0, "ShoulderRoll": -1.0, "ElbowYaw": -1.0, "ElbowRoll": -1.0,
+              "WristYaw": -1.0}
+    for name, (off, parts) in DRUM_COMPONENTS.items():
+        base = name[1:]
+        s = mirror[base]
+        right = []
+        for k, a, p in parts:
+            # half a cycle later; a mirrored (negated) component is the same one shifted by pi
+            shift = k * math.pi + (math.pi if s < 0 else 0.0)
+            right.append((k, a, math.remainder(p + shift, 2 * math.pi)))
+        comps["R" + base] = (s * off if base != "ShoulderPitch" else off, right)
+    return comps
+
+
+def drum_pattern():
+    """The drumming pattern of :func:`drum_components` at DRUM_HZ as a :class:`pcpg.Pattern`."""
+    from .pattern import Pattern
+
+    return Pattern.from_components(2 * math.pi * DRUM_HZ, drum_components())
