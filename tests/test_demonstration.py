@@ -186,3 +186,45 @@ def test_written_recording_is_a_kinect_table(tmp_path):
     assert detect_format(f) == "kinect"
     zero_rows = sum(1 for line in text.splitlines()[3:] if set(line.split()[1:]) == {"0"})
     assert zero_rows == meta["lost_frames"]
+
+
+def test_written_recordings_appear_whole_or_not_at_all(tmp_path, monkeypatch):
+    """save_csv and write_default_recording write through the atomic writer: a failure names the
+    file and leaves the old one (or nothing) in place, never a part."""
+    import pcpg
+    from pcpg import _files
+
+    demo = default_demonstration(seed=0, arms="left")
+    target = tmp_path / "take.csv"
+    target.write_text("old\n")
+
+    monkeypatch.setattr(_files.os, "fdopen", lambda fd, mode: _Full(fd))
+    with pytest.raises(pcpg.OutputFileError, match="take.csv"):
+        demo.save_csv(target)
+    with pytest.raises(pcpg.OutputFileError, match="again.kinect.txt"):
+        write_default_recording(tmp_path / "again.kinect.txt", seed=1)
+    monkeypatch.undo()
+    assert target.read_text() == "old\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["take.csv"]
+    with pytest.raises(pcpg.OutputFileError, match="no-such-folder"):
+        demo.save_csv(tmp_path / "no-such-folder" / "take.csv")
+
+
+class _Full:
+    """A file object whose writes fail as on a full disk."""
+
+    def __init__(self, fd):
+        import os
+
+        self.fd = fd
+        self._close = os.close
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self._close(self.fd)
+        return False
+
+    def write(self, data):
+        raise OSError(28, "No space left on device")

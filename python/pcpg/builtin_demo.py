@@ -167,13 +167,16 @@ def write_default_recording(path, seed: int = 0) -> dict:
         j = arm_joints[int(rng.integers(0, len(arm_joints)))]
         data[start : start + length, j] = 0.0
         lost_joints += length
-    with open(path, "w") as fh:
-        fh.write("# pcpg built-in demonstration: GENERATED (not recorded) Kinect SDK v1 skeleton of a person drumming\n")
-        fh.write(f"# seed {seed}, drumming at {meta['frequency_hz']:.4f} Hz, timestamps in ms, positions in m, zeros = not tracked\n")
-        fh.write(" ".join(["timestamp"] + [f"{j}.{c}" for j in KINECT_V1_JOINTS for c in "xyzw"]) + "\n")
-        flat = data.reshape(n, -1)
-        for ts, row in zip(stamps_ms, flat):
-            fh.write(f"{int(ts)} " + " ".join("0" if v == 0.0 else f"{v:.4f}" for v in row) + "\n")
+    from ._files import write_text
+
+    lines = ["# pcpg built-in demonstration: GENERATED (not recorded) Kinect SDK v1 skeleton of a person drumming",
+             f"# seed {seed}, drumming at {meta['frequency_hz']:.4f} Hz, timestamps in ms, positions in m, "
+             "zeros = not tracked",
+             " ".join(["timestamp"] + [f"{j}.{c}" for j in KINECT_V1_JOINTS for c in "xyzw"])]
+    flat = data.reshape(n, -1)
+    for ts, row in zip(stamps_ms, flat):
+        lines.append(f"{int(ts)} " + " ".join("0" if v == 0.0 else f"{v:.4f}" for v in row))
+    write_text(path, "\n".join(lines) + "\n")  # complete or not at all
     meta = dict(meta, seed=seed, frames=n, lost_frames=len(set(lost_frames)), lost_joint_samples=lost_joints)
     return meta
 

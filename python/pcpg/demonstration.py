@@ -131,12 +131,18 @@ class Demonstration:
         return Demonstration(self.time.copy(), self.angles[:, idx].copy(), tuple(wanted), dict(self.source), dict(self.cleaning))
 
     def save_csv(self, path: str | os.PathLike) -> None:
-        """Write ``time,<joint>,...`` with angles in rad; :func:`pcpg.load_demonstration` reads it back."""
-        with open(path, "w", newline="") as fh:
-            w = csv.writer(fh)
-            w.writerow(["time", *self.joint_names])
-            for t, row in zip(self.time, self.angles):
-                w.writerow([repr(float(t)), *(repr(float(v)) for v in row)])
+        """Write ``time,<joint>,...`` with angles in rad; :func:`pcpg.load_demonstration` reads it back.
+        The file appears complete or not at all (an error names it: :class:`pcpg.OutputFileError`)."""
+        import io
+
+        from ._files import write_text
+
+        buf = io.StringIO(newline="")
+        w = csv.writer(buf)
+        w.writerow(["time", *self.joint_names])
+        for t, row in zip(self.time, self.angles):
+            w.writerow([repr(float(t)), *(repr(float(v)) for v in row)])
+        write_text(path, buf.getvalue())
 
     def as_dict(self) -> dict[str, Any]:
         """Plain-Python view (lists), e.g. for JSON provenance."""
