@@ -366,13 +366,13 @@ PYBIND11_MODULE(_core, m) {
               "PatternGenerator::kMaxPhaseStep (1 rad) per dt");
       }, "scale"_a)
       .def("set_amplitude_scale", [](pcpg::PatternGenerator& g, double s) {
-        check(g.set_amplitude_scale(s), "set_amplitude_scale", "scale must be finite and >= 0");
+        check(g.set_amplitude_scale(s), "set_amplitude_scale", "scale must be finite, >= 0 and <= 1e6");
       }, "scale"_a)
       .def("set_channel_amplitude_scale", [](pcpg::PatternGenerator& g, int c, double s) {
-        check(g.set_amplitude_scale(c, s), "set_amplitude_scale", "channel must exist and scale be finite and >= 0");
+        check(g.set_amplitude_scale(c, s), "set_amplitude_scale", "channel must exist and scale be finite, >= 0 and <= 1e6");
       }, "channel"_a, "scale"_a)
       .def("set_offset", [](pcpg::PatternGenerator& g, int c, double o) {
-        check(g.set_offset(c, o), "set_offset", "channel must exist and offset be finite");
+        check(g.set_offset(c, o), "set_offset", "channel must exist and offset be finite with |offset| <= 1e6");
       }, "channel"_a, "offset"_a)
       .def("perturb", [](pcpg::PatternGenerator& g, double dphase, double dradius) {
         check(g.perturb(dphase, dradius), "perturb");

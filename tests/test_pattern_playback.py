@@ -149,3 +149,16 @@ def test_provenance_is_plain_json(learned):
     prov = learned[3].pattern.provenance
     json.dumps(prov)
     assert prov["options"]["oscillators"] == 2
+
+
+def test_commands_that_would_overflow_the_outputs_are_refused():
+    pattern = pcpg.Pattern.from_components(2 * np.pi, {"a": (0.0, [(1, 1.0, 0.0)]), "b": (0.0, [(2, 0.5, 0.0)])})
+    gen = pcpg.PatternGenerator(pattern, dt=0.001)
+    for bad in (1e308, [1.0, 1e7]):
+        with pytest.raises(pcpg.PcpgError, match="1e6"):
+            gen.set_amplitude_scale(bad)
+    with pytest.raises(pcpg.PcpgError, match="1e6"):
+        gen.set_offset([0.0, -1e300])
+    gen.set_amplitude_scale(1e6)  # the bound itself is accepted, and the outputs stay finite
+    trajectory = gen.run(2000)
+    assert np.all(np.isfinite(trajectory.acceleration))

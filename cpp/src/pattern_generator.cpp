@@ -130,7 +130,7 @@ Result PatternGenerator::set_frequency_scale(double scale) noexcept {
 
 Result PatternGenerator::set_amplitude_scale(double scale) noexcept {
   if (!std::isfinite(scale)) return Result::NonFiniteInput;
-  if (scale < 0.0) return Result::InvalidArgument;
+  if (scale < 0.0 || scale > kMaxAmplitudeScale) return Result::InvalidArgument;
   for (int c = 0; c < channels_; ++c) amplitude_filter_[static_cast<size_t>(c)].target = scale;
   return Result::Ok;
 }
@@ -138,7 +138,7 @@ Result PatternGenerator::set_amplitude_scale(double scale) noexcept {
 Result PatternGenerator::set_amplitude_scale(int channel, double scale) noexcept {
   if (channel < 0 || channel >= channels_) return Result::InvalidArgument;
   if (!std::isfinite(scale)) return Result::NonFiniteInput;
-  if (scale < 0.0) return Result::InvalidArgument;
+  if (scale < 0.0 || scale > kMaxAmplitudeScale) return Result::InvalidArgument;
   amplitude_filter_[static_cast<size_t>(channel)].target = scale;
   return Result::Ok;
 }
@@ -146,6 +146,7 @@ Result PatternGenerator::set_amplitude_scale(int channel, double scale) noexcept
 Result PatternGenerator::set_offset(int channel, double offset) noexcept {
   if (channel < 0 || channel >= channels_) return Result::InvalidArgument;
   if (!std::isfinite(offset)) return Result::NonFiniteInput;
+  if (std::abs(offset) > kMaxOffset) return Result::InvalidArgument;
   offset_filter_[static_cast<size_t>(channel)].target = offset;
   return Result::Ok;
 }

@@ -399,7 +399,10 @@ class PatternGenerator:
     def set_offset(self, offset) -> None:
         """Target offset added to the pattern's, scalar or shape (C,), channel units."""
         offset = np.broadcast_to(np.asarray(offset, dtype=float), (self.pattern.n_channels,))
-        self._per_channel(offset, self._core.set_offset, "offset")
+        try:
+            self._per_channel(offset, self._core.set_offset, "offset")
+        except (ValueError, RuntimeError) as exc:
+            raise OptionError(str(exc)) from None
 
     def _per_channel(self, values: np.ndarray, setter, what: str) -> None:
         if values.shape != (self.pattern.n_channels,):

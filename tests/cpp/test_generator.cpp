@@ -227,6 +227,10 @@ TEST(Generator, CommandsAndConstructionValidate) {
   EXPECT_EQ(g.set_frequency_scale(nan), Result::NonFiniteInput);
   EXPECT_EQ(g.set_frequency_scale(-0.1), Result::InvalidArgument);
   EXPECT_EQ(g.set_amplitude_scale(-1.0), Result::InvalidArgument);
+  EXPECT_EQ(g.set_amplitude_scale(1e308), Result::InvalidArgument);  // outputs would overflow
+  EXPECT_EQ(g.set_amplitude_scale(0, PatternGenerator::kMaxAmplitudeScale * 2), Result::InvalidArgument);
+  EXPECT_EQ(g.set_offset(0, -1e300), Result::InvalidArgument);
+  EXPECT_EQ(g.set_amplitude_scale(PatternGenerator::kMaxAmplitudeScale), Result::Ok);
   EXPECT_EQ(g.set_amplitude_scale(2, 1.0), Result::InvalidArgument);
   EXPECT_EQ(g.set_amplitude_scale(-1, 1.0), Result::InvalidArgument);
   EXPECT_EQ(g.set_offset(5, 0.0), Result::InvalidArgument);

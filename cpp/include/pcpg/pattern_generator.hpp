@@ -43,6 +43,11 @@ class PatternGenerator {
   /// the sampled output aliases (fewer than 2 pi samples per cycle of that harmonic). Checked
   /// at construction and load() (s = 1) and by set_frequency_scale(), never in step().
   static constexpr double kMaxPhaseStep = 1.0;
+  /// Largest amplitude scale and largest |offset command| (channel units): beyond them the
+  /// outputs (acceleration grows with amplitude * (k w)^2) can overflow to infinity. Far above
+  /// anything a robot joint accepts; refused with InvalidArgument, nothing changed.
+  static constexpr double kMaxAmplitudeScale = 1e6;
+  static constexpr double kMaxOffset = 1e6;
 
   /// Sized for this pattern. @throws std::invalid_argument for dt <= 0, a null pattern, or a
   /// pattern whose highest harmonic turns more than kMaxPhaseStep per dt (the message says
@@ -62,9 +67,10 @@ class PatternGenerator {
   // Commands (targets of the filters).
   /// >= 0 (0 stops the cycle); InvalidArgument when scale * w_0 * k_max * dt > kMaxPhaseStep.
   Result set_frequency_scale(double scale) noexcept;
-  Result set_amplitude_scale(double scale) noexcept;            ///< all channels, >= 0
+  Result set_amplitude_scale(double scale) noexcept;  ///< all channels, 0 .. kMaxAmplitudeScale
   Result set_amplitude_scale(int channel, double scale) noexcept;
-  Result set_offset(int channel, double offset) noexcept;       ///< added to the pattern offset
+  /// Added to the pattern offset; |offset| <= kMaxOffset.
+  Result set_offset(int channel, double offset) noexcept;
   /// Moves the oscillator state: phase += dphase, radius = max(0, radius + dradius).
   Result perturb(double dphase, double dradius) noexcept;
 
