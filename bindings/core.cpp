@@ -406,6 +406,8 @@ PYBIND11_MODULE(_core, m) {
       .def_property_readonly("time", &pcpg::PatternGenerator::time)
       .def_property_readonly("dt", &pcpg::PatternGenerator::dt)
       .def_property_readonly("channels", &pcpg::PatternGenerator::channels);
+  m.attr("PatternGenerator").attr("MAX_AMPLITUDE_SCALE") = pcpg::PatternGenerator::kMaxAmplitudeScale;
+  m.attr("PatternGenerator").attr("MAX_OFFSET") = pcpg::PatternGenerator::kMaxOffset;
 
   void bind_afs(py::module_ & m);  // bindings/afs.cpp
   bind_afs(m);

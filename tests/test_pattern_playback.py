@@ -155,10 +155,15 @@ def test_commands_that_would_overflow_the_outputs_are_refused():
     pattern = pcpg.Pattern.from_components(2 * np.pi, {"a": (0.0, [(1, 1.0, 0.0)]), "b": (0.0, [(2, 0.5, 0.0)])})
     gen = pcpg.PatternGenerator(pattern, dt=0.001)
     for bad in (1e308, [1.0, 1e7]):
-        with pytest.raises(pcpg.PcpgError, match="1e6"):
+        with pytest.raises(pcpg.PcpgError, match="1e[+]?0?6"):
             gen.set_amplitude_scale(bad)
-    with pytest.raises(pcpg.PcpgError, match="1e6"):
+    with pytest.raises(pcpg.PcpgError, match="1e[+]?0?6"):
         gen.set_offset([0.0, -1e300])
+    gen.set_amplitude_scale([0.5, 2.0])
+    with pytest.raises(pcpg.PcpgError, match="channel 'b'.*nothing changed"):
+        gen.set_amplitude_scale([3.0, -1.0])  # channel a is not changed either
+    gen.run(3000)
+    assert gen.position[0] == pytest.approx(0.5 * np.sin(gen.phase), abs=0.02)
     gen.set_amplitude_scale(1e6)  # the bound itself is accepted, and the outputs stay finite
     trajectory = gen.run(2000)
     assert np.all(np.isfinite(trajectory.acceleration))

@@ -407,6 +407,17 @@ class PatternGenerator:
     def _per_channel(self, values: np.ndarray, setter, what: str) -> None:
         if values.shape != (self.pattern.n_channels,):
             raise ValueError(f"{what} needs shape ({self.pattern.n_channels},), got {values.shape}")
+        # all or nothing: the core checks one channel at a time, so every value is checked first
+        # against the core's own bounds
+        if what == "offset":
+            bad = ~(np.isfinite(values) & (np.abs(values) <= _core.PatternGenerator.MAX_OFFSET))
+        else:
+            bad = ~(np.isfinite(values) & (values >= 0) & (values <= _core.PatternGenerator.MAX_AMPLITUDE_SCALE))
+        if bad.any():
+            c = int(np.flatnonzero(bad)[0])
+            limit = _core.PatternGenerator.MAX_OFFSET if what == "offset" else _core.PatternGenerator.MAX_AMPLITUDE_SCALE
+            raise ValueError(f"{what} of channel {self.pattern.channel_names[c]!r} is {float(values[c]):g}: it must be "
+                             f"finite and {'|x| <= ' if what == 'offset' else 'in 0 .. '}{limit:.0e}; nothing changed")
         for c, v in enumerate(values):
             setter(c, float(v))
 
