@@ -354,7 +354,9 @@ PYBIND11_MODULE(_core, m) {
                        double amplitude_response) {
              return pcpg::PatternGenerator(p, dt, pcpg::GeneratorOptions{gamma, frequency_response, amplitude_response});
            }),
-           "pattern"_a, "dt"_a = 1e-3, "gamma"_a = 8.0, "frequency_response"_a = 4.0, "amplitude_response"_a = 5.0)
+           "pattern"_a, "dt"_a = 1e-3, "gamma"_a = pcpg::GeneratorOptions{}.gamma,
+           "frequency_response"_a = pcpg::GeneratorOptions{}.frequency_response,
+           "amplitude_response"_a = pcpg::GeneratorOptions{}.amplitude_response)
       .def("load", [](pcpg::PatternGenerator& g, std::shared_ptr<pcpg::Pattern> p) { check(g.load(p), "load"); },
            "pattern"_a)
       .def("reset", [](pcpg::PatternGenerator& g, double phase, double radius) {

@@ -341,10 +341,11 @@ class PatternGenerator:
     pattern : Pattern
     dt : float
         Fixed step in seconds.
-    gamma : float
+    gamma : float, optional
         Radial attraction of the cycle (1/s): a perturbed radius returns at the rate 2 gamma.
-    frequency_response, amplitude_response : float
-        Rates (1/s) of the critically damped filters that commands pass through.
+    frequency_response, amplitude_response : float, optional
+        Rates (1/s) of the critically damped filters that commands pass through. Defaults of all
+        three: the core's ``pcpg::GeneratorOptions`` (8, 4 and 5).
 
     Notes
     -----
@@ -353,8 +354,8 @@ class PatternGenerator:
     :attr:`position`, :attr:`velocity`, :attr:`acceleration` (shape (C,)) and :attr:`phase`.
     """
 
-    def __init__(self, pattern: Pattern, dt: float = 0.001, *, gamma: float = 8.0,
-                 frequency_response: float = 4.0, amplitude_response: float = 5.0):
+    def __init__(self, pattern: Pattern, dt: float = 0.001, *, gamma: float | None = None,
+                 frequency_response: float | None = None, amplitude_response: float | None = None):
         if not isinstance(pattern, Pattern):
             raise TypeError(f"PatternGenerator needs a pcpg.Pattern, got {type(pattern).__name__}")
         try:
@@ -366,7 +367,9 @@ class PatternGenerator:
         # the core refuses a dt at which the highest harmonic would alias (with the dt that works)
         self.pattern = pattern
         try:
-            self._core = _core.PatternGenerator(pattern._core, dt, gamma, frequency_response, amplitude_response)
+            given = dict(gamma=gamma, frequency_response=frequency_response, amplitude_response=amplitude_response)
+            self._core = _core.PatternGenerator(pattern._core, dt, **{k: float(v) for k, v in given.items()
+                                                                      if v is not None})
         except (ValueError, RuntimeError) as exc:
             raise OptionError(str(exc)) from None
 
