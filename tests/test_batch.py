@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 
 import pcpg
-from pcpg.batch import BatchReport, add_parser, learn_batch, run
+from pcpg.batch import BatchReport, learn_batch
+from pcpg.cli import add_batch_parser, run_batch
 from pcpg.demonstration import Demonstration
 
 distributed = pytest.importorskip("distributed")
@@ -131,7 +132,7 @@ def test_cli_on_an_existing_scheduler_relearns_only_what_changed(first_run, tmp_
     _wave(work / "wave.csv", f_hz=1.4)  # new content
     parser = argparse.ArgumentParser(prog="pcpg")
     sub = parser.add_subparsers(dest="command")
-    add_parser(sub)
+    add_batch_parser(sub)
     with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=":0",
                                   scheduler_kwargs={"dashboard": False}, silence_logs=logging.ERROR) as cluster:
         args = parser.parse_args(["learn-batch", str(work), "-o", str(target), "--scheduler",
@@ -151,15 +152,15 @@ def test_cli_on_an_existing_scheduler_relearns_only_what_changed(first_run, tmp_
 def test_cli_usage_errors(tmp_path, capsys):
     parser = argparse.ArgumentParser(prog="pcpg")
     sub = parser.add_subparsers(dest="command")
-    add_parser(sub)
+    add_batch_parser(sub)
     args = parser.parse_args(["learn-batch", str(tmp_path / "missing"), "-o", str(tmp_path / "o")])
-    assert run(args) == 1
+    assert run_batch(args) == 1
     assert "no such directory" in capsys.readouterr().err
     with pytest.raises(SystemExit):
         parser.parse_args(["learn-batch", str(tmp_path), "-o", "x", "--workers", "0"])
     args = parser.parse_args(["learn-batch", str(tmp_path), "-o", str(tmp_path / "o"), "--method", "fourier",
                               "--integrator", "auto"])
-    assert run(args) == 2
+    assert run_batch(args) == 2
     assert "--integrator applies to --method rsl or --method pool or --method afs, not to --method fourier" \
         in capsys.readouterr().err
     assert not (tmp_path / "o").exists()

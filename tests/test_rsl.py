@@ -277,3 +277,14 @@ def test_a_round_confirmed_by_the_recordings_own_period_is_kept_over_a_later_har
     assert abs(result.pattern.fundamental / 1.5 - 1) < 0.005, result.pattern.fundamental
     kept = [r for r in result.rounds if r["best"]]
     assert len(kept) == 1 and kept[0]["round"] == result.pattern.provenance["best_round"]
+
+
+def test_the_kept_round_is_read_in_one_place():
+    """pcpg.learned.kept_round: the round the core marked best; the last when none is marked (a
+    free-form provenance), None without rounds."""
+    from pcpg.learned import kept_round
+
+    rounds = [{"round": 0, "error": 0.3}, {"round": 1, "error": 0.1, "best": True}, {"round": 2, "error": 0.2}]
+    assert kept_round(rounds)["round"] == 1
+    assert kept_round([{"round": 0}, "junk", {"round": 1, "best": "yes"}])["round"] == 1  # only True marks
+    assert kept_round([]) is None and kept_round("rounds") is None

@@ -16,13 +16,12 @@ scheduler given by its address — and writes one pattern file per recording plu
 * Workers receive the recording's bytes and return the pattern's JSON text, so a remote cluster
   needs no shared file system; only this process reads and writes files.
 
-The command line face is ``pcpg learn-batch DIR -o OUTDIR [--workers N] [--scheduler ADDRESS]``
+The command line face (in :mod:`pcpg.cli`) is ``pcpg learn-batch DIR -o OUTDIR [--workers N] [--scheduler ADDRESS]``
 (:func:`add_parser`, :func:`run`).
 """
 
 from __future__ import annotations
 
-import argparse
 import contextlib
 import csv
 import hashlib
@@ -35,9 +34,9 @@ import tempfile
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any, Iterable, Sequence, TextIO
+from typing import Any, Sequence, TextIO
 
-__all__ = ["learn_batch", "BatchReport", "BatchItem", "RECORDING_SUFFIXES", "add_parser", "run"]
+__all__ = ["learn_batch", "BatchReport", "BatchItem", "RECORDING_SUFFIXES"]
 
 #: File name endings taken as recordings when no ``pattern`` is given (case-insensitive).
 RECORDING_SUFFIXES = (".txt", ".csv", ".tsv", ".bvh", ".skeleton", ".dat")
@@ -248,12 +247,10 @@ def _number(value) -> float | None:
 
 def _figures(p, rounds) -> dict:
     """The summary figures of a pattern: fundamental in Hz, joints, components, kept round's error."""
-    error = None
-    if isinstance(rounds, list) and rounds:
-        dicts = [r for r in rounds if isinstance(r, dict)]
-        best = [r for r in dicts if r.get("best")] or dicts[-1:]
-        if best:
-            error = _number(best[0].get("error"))
+    from .learned import kept_round
+
+    kept = kept_round(rounds)
+    error = _number(kept.get("error")) if kept is not None else None
     return {"fundamental_hz": p.frequency_hz, "joints": p.n_channels,
             "components": int(sum(len(p.components(c)) for c in range(p.n_channels))), "error": error}
 
@@ -268,12 +265,7 @@ def _figures_from_file(path: Path) -> dict:
         prov = p.provenance
     except (PcpgError, OSError, ValueError):
         return {}
-    rounds = prov.get("rounds") if isinstance(prov, dict) else None
-    best = prov.get("best_round") if isinstance(prov, dict) else None
-    if isinstance(rounds, list) and best is not None and not any(isinstance(r, dict) and r.get("best")
-                                                                for r in rounds):
-        rounds = [dict(r, best=r.get("round") == best) for r in rounds if isinstance(r, dict)]
-    out = _figures(p, rounds)
+    out = _figures(p, prov.get("rounds") if isinstance(prov, dict) else None)
     src = prov.get("source") if isinstance(prov, dict) else None
     if isinstance(src, dict) and isinstance(src.get("frames"), int) and not isinstance(src.get("frames"), bool):
         out["frames"] = src["frames"]
@@ -738,105 +730,3 @@ def _write_summary(report: BatchReport, output_dir: Path) -> None:
     for i in report.items:
         w.writerow(["" if getattr(i, c) is None else getattr(i, c) for c in cols])
     _write_atomic(output_dir / SUMMARY_CSV, buf.getvalue())
-
-
-# ---------------------------------------------------------------------------------------------
-# command line: pcpg learn-batch
-# ---------------------------------------------------------------------------------------------
-def add_parser(subparsers, parents: Iterable[argparse.ArgumentParser] = ()) -> argparse.ArgumentParser:
-    """Add the ``learn-batch`` subcommand to an argparse subparsers object; return its parser.
-
-    The parser's ``func`` default takes ``(args, console=None)`` and calls :func:`run`.
-    """
-    from .loaders import FORMATS
-
-    p = subparsers.add_parser(
-        "learn-batch", parents=list(parents), formatter_class=argparse.RawDescriptionHelpFormatter,
-        help="learn every recording in a folder, in parallel (Dask)",
-        description="Learn every recording under DIR in parallel on a Dask cluster (local worker processes by\n"
-                    "default, or --scheduler ADDRESS) and write one pattern per recording, summary.json,\n"
-                    "summary.csv and manifest.json into OUTDIR. A failed recording does not stop the others;\n"
-                    "a rerun skips recordings whose pattern is up to date (same content and options), and\n"
-                    "duplicate recordings are learned once. Exit code 1 when any recording failed.")
-    p.add_argument("directory", metavar="DIR", help="folder of recordings (searched recursively)")
-    p.add_argument("-o", "--output", required=True, metavar="OUTDIR", help="folder for patterns and the summary")
-    p.add_argument("--workers", type=_positive_int, default=None, metavar="N",
-                   help="local worker processes (default: the number of CPUs, at most 8)")
-    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                   help="address of a running Dask scheduler, e.g. tcp://10.0.0.5:8786")
-    p.add_argument("--pattern", default=None, metavar="GLOB",
-                   help=f"which files are recordings, e.g. '**/*.bvh' (default: files ending in "
-                        f"{', '.join(RECORDING_SUFFIXES)})")
-    p.add_argument("--format", choices=FORMATS, help="recording format (default: detected per file)")
-    p.add_argument("--arms", choices=("left", "right", "both"), default="both", help="NAO arms to learn (default: both)")
-    p.add_argument("--mirror", action="store_true", help="the robot mirrors the person")
-    from .cli import add_learning_arguments, add_loader_arguments
-
-    add_learning_arguments(p)
-    add_loader_arguments(p)
-    p.add_argument("--timeout", type=_timeout, default=DEFAULT_TIMEOUT, metavar="SECONDS",
-                   help=f"time limit per recording; one that takes longer is reported as failed "
-                        f"(default: {DEFAULT_TIMEOUT:g}, at most {MAX_TIMEOUT:g}; 0: no limit)")
-    p.set_defaults(func=_cli_func)
-    return p
-
-
-def _timeout(text: str) -> float | None:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected seconds, got {text!r}") from None
-    if value == 0:
-        return None
-    if not 0 < value <= MAX_TIMEOUT:
-        raise argparse.ArgumentTypeError(f"must be > 0 and <= {MAX_TIMEOUT:g} s (0: no limit), got {text}")
-    return value
-
-
-def _positive_int(text: str) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if n < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {n}")
-    return n
-
-
-def _cli_func(args, console=None) -> int:
-    return run(args)
-
-
-def run(args) -> int:
-    """Run ``pcpg learn-batch`` from parsed arguments; return the exit code (0: all recordings
-    learned or up to date, 1: a recording failed or the batch could not run)."""
-    from .errors import PcpgError
-
-    verbosity = getattr(args, "verbosity", 0)
-    load = {"arms": args.arms, "mirror": bool(args.mirror)}
-    if args.format:
-        load["format"] = args.format
-    from .cli import cli_message, loader_options
-
-    load.update(loader_options(args))
-    from .cli import EXIT_USAGE, _UsageError, learning_options
-
-    try:
-        options = learning_options(args)
-    except _UsageError as exc:
-        print(f"pcpg learn-batch: error: {exc}", file=sys.stderr, flush=True)
-        return EXIT_USAGE
-    try:
-        report = learn_batch(args.directory, args.output, workers=args.workers, scheduler=args.scheduler,
-                             pattern=args.pattern, load_options=load, progress=verbosity >= 0 and sys.stderr,
-                             timeout=getattr(args, "timeout", DEFAULT_TIMEOUT), options=options)
-    except (PcpgError, OSError) as exc:
-        print(f"pcpg learn-batch: error: {cli_message(_one_line(exc))}", file=sys.stderr, flush=True)
-        return 1
-    except KeyboardInterrupt:
-        print("\npcpg learn-batch: interrupted", file=sys.stderr, flush=True)
-        return 130
-    if verbosity >= 0:
-        print(cli_message(report.table()), flush=True)  # the reasons name the flags
-        print(f"wrote {Path(args.output) / SUMMARY_JSON} and {SUMMARY_CSV}", flush=True)
-    return 0 if report.ok else 1

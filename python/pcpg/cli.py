@@ -30,7 +30,7 @@ import textwrap
 import time
 import traceback
 from pathlib import Path
-from typing import Callable, Iterator, Sequence, TextIO
+from typing import Callable, Iterable, Iterator, Sequence, TextIO
 
 __all__ = ["main", "build_parser", "Progress", "EXIT_OK", "EXIT_FAILURE", "EXIT_USAGE"]
 
@@ -441,21 +441,6 @@ def _fmt_hz(w: float) -> str:
     return f"{w / (2 * math.pi):.3f} Hz"
 
 
-def _round_value(rnd: dict, *keys, default=None):
-    for k in keys:
-        if k in rnd and rnd[k] is not None:
-            return rnd[k]
-    return default
-
-
-def _final_round(rounds: Sequence[dict]) -> dict:
-    """The round whose pattern was kept (marked ``best``), else the last (``rounds`` not empty)."""
-    for r in rounds:
-        if r.get("best"):
-            return r
-    return rounds[-1]
-
-
 def _finite(value) -> float | None:
     """``value`` as a finite float, or None (provenance is free-form: "bad", [], 1e999 ...)."""
     if isinstance(value, bool):
@@ -484,13 +469,6 @@ def _oscillator_text(value) -> str:
         per = f"{lo}" if lo == hi else f"{lo}-{hi}"
         return f"{sum(counts)} ({per}/joint)" if len(counts) > 1 else str(counts[0])
     return str(value)
-
-
-def _mark_best(rounds: Sequence[dict], best: int | None) -> list[dict]:
-    """Rounds with ``best`` set from a pattern file's ``best_round`` (its rounds lack the flag)."""
-    if best is None or any(r.get("best") for r in rounds):
-        return list(rounds)
-    return [dict(r, best=_round_value(r, "round", "index", default=i) == best) for i, r in enumerate(rounds)]
 
 
 #: Short forms of the learner's decisions (regular expression, replacement), for a table that
@@ -545,16 +523,16 @@ def rounds_table(rounds: Sequence[dict], width: int | None = None, full: bool = 
 
     rows = []
     for i, r in enumerate(rounds):
-        w = _round_value(r, "fundamental", "fundamental_rad_s")
-        osc = _oscillator_text(_round_value(r, "oscillators", "n_oscillators", "start_frequencies"))
+        w = r.get("fundamental")
+        osc = _oscillator_text(r.get("oscillators"))
         if "frequencies" in r:
             osc += f" -> {_oscillator_text(r['frequencies']).split(' ')[0]}"
-        decision = _one_line(str(_round_value(r, "decision", default=""))) if _round_value(r, "decision") else ""
+        decision = _one_line(str(r["decision"])) if r.get("decision") else ""
         rows.append((
-            str(_round_value(r, "round", "index", default=i)) + ("*" if r.get("best") else ""),
+            str(r.get("round", i)) + ("*" if r.get("best") is True else ""),
             osc,
             _fmt_hz(_finite(w)) if _finite(w) else "none",
-            number(_round_value(r, "error", "waveform_error")),
+            number(r.get("error")),
             number(r.get("loop_error")),
             decision if full else short_decision(decision),
         ))
@@ -652,7 +630,9 @@ def _learn_summary(result, demo=None, error=None) -> str:
             f"period {p.period:.3f} s), {comps} components")
     if result.rounds:
         text += f", {len(result.rounds)} rounds"
-        kept = _finite(_round_value(_final_round(result.rounds), "error"))
+        from .learned import kept_round
+
+        kept = _finite(kept_round(result.rounds).get("error"))
     else:
         kept = None
     if error is not None:
@@ -767,9 +747,11 @@ def pattern_summary(pattern, path: str | None = None) -> dict:
         })
     if not isinstance(prov, dict):
         prov = {"description": prov}
-    rounds = _mark_best(_rounds_of(prov), prov.get("best_round"))
+    rounds = _rounds_of(prov)
     source = prov.get("source")
-    final_error = _finite(_round_value(_final_round(rounds), "error")) if rounds else None
+    from .learned import kept_round
+
+    final_error = _finite(kept_round(rounds).get("error")) if rounds else None
     summary = {
         "path": path,
         "fundamental_rad_s": pattern.fundamental,
@@ -833,7 +815,7 @@ def cmd_inspect(args, console: Console) -> int:
         if console.verbose:
             lines.append("")
             prov = pattern.provenance
-            lines.append(rounds_table(_mark_best(_rounds_of(prov), prov.get("best_round")), full=True))
+            lines.append(rounds_table(_rounds_of(prov), full=True))
     console.always("\n".join(lines))
     return EXIT_OK
 
@@ -1202,13 +1184,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="also write an HTML report (demonstration vs pattern, period estimate, learning rounds) "
                         "into DIR; when learning fails, a report of the demonstration and why")
 
-    try:
-        from . import batch
-    except ImportError:  # pragma: no cover - the batch module is optional
-        batch = None
-    if batch is not None:
-        bp = batch.add_parser(sub, parents=[common])
-        bp.set_defaults(func=_run_batch)
+    add_batch_parser(sub, parents=[common]).set_defaults(func=_run_batch)
 
     p = add("inspect", "describe a pattern file",
             "Print a pattern's fundamental frequency, period, channels, components and provenance.", cmd_inspect)
@@ -1288,11 +1264,95 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _run_batch(args, console: Console) -> int:
-    from . import batch
+# ---------------------------------------------------------------------------------------------
+# pcpg learn-batch (the command line face of pcpg.batch)
+# ---------------------------------------------------------------------------------------------
+def add_batch_parser(subparsers, parents: Iterable[argparse.ArgumentParser] = ()) -> argparse.ArgumentParser:
+    """Add the ``learn-batch`` subcommand to an argparse subparsers object; return its parser.
 
+    The parser's ``func`` default takes ``(args, console=None)`` and calls :func:`run_batch`.
+    """
+    from .batch import DEFAULT_TIMEOUT, MAX_TIMEOUT, RECORDING_SUFFIXES
+    from .loaders import FORMATS
+
+    p = subparsers.add_parser(
+        "learn-batch", parents=list(parents), formatter_class=argparse.RawDescriptionHelpFormatter,
+        help="learn every recording in a folder, in parallel (Dask)",
+        description="Learn every recording under DIR in parallel on a Dask cluster (local worker processes by\n"
+                    "default, or --scheduler ADDRESS) and write one pattern per recording, summary.json,\n"
+                    "summary.csv and manifest.json into OUTDIR. A failed recording does not stop the others;\n"
+                    "a rerun skips recordings whose pattern is up to date (same content and options), and\n"
+                    "duplicate recordings are learned once. Exit code 1 when any recording failed.")
+    p.add_argument("directory", metavar="DIR", help="folder of recordings (searched recursively)")
+    p.add_argument("-o", "--output", required=True, metavar="OUTDIR", help="folder for patterns and the summary")
+    p.add_argument("--workers", type=_positive(int), default=None, metavar="N",
+                   help="local worker processes (default: the number of CPUs, at most 8)")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="address of a running Dask scheduler, e.g. tcp://10.0.0.5:8786")
+    p.add_argument("--pattern", default=None, metavar="GLOB",
+                   help=f"which files are recordings, e.g. '**/*.bvh' (default: files ending in "
+                        f"{', '.join(RECORDING_SUFFIXES)})")
+    p.add_argument("--format", choices=FORMATS, help="recording format (default: detected per file)")
+    p.add_argument("--arms", choices=("left", "right", "both"), default="both", help="NAO arms to learn (default: both)")
+    p.add_argument("--mirror", action="store_true", help="the robot mirrors the person")
+    add_learning_arguments(p)
+    add_loader_arguments(p)
+    p.add_argument("--timeout", type=_batch_timeout, default=DEFAULT_TIMEOUT, metavar="SECONDS",
+                   help=f"time limit per recording; one that takes longer is reported as failed "
+                        f"(default: {DEFAULT_TIMEOUT:g}, at most {MAX_TIMEOUT:g}; 0: no limit)")
+    p.set_defaults(func=lambda args, console=None: run_batch(args))
+    return p
+
+
+def _batch_timeout(text: str) -> float | None:
+    from .batch import MAX_TIMEOUT
+
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected seconds, got {text!r}") from None
+    if value == 0:
+        return None
+    if not 0 < value <= MAX_TIMEOUT:
+        raise argparse.ArgumentTypeError(f"must be > 0 and <= {MAX_TIMEOUT:g} s (0: no limit), got {text}")
+    return value
+
+
+def run_batch(args) -> int:
+    """Run ``pcpg learn-batch`` from parsed arguments; return the exit code (0: all recordings
+    learned or up to date, 1: a recording failed or the batch could not run)."""
+    from .batch import DEFAULT_TIMEOUT, SUMMARY_CSV, SUMMARY_JSON, learn_batch
+    from .errors import PcpgError
+
+    verbosity = getattr(args, "verbosity", 0)
+    load = {"arms": args.arms, "mirror": bool(args.mirror)}
+    if args.format:
+        load["format"] = args.format
+    load.update(loader_options(args))
+    try:
+        options = learning_options(args)
+    except _UsageError as exc:
+        print(f"pcpg learn-batch: error: {exc}", file=sys.stderr, flush=True)
+        return EXIT_USAGE
+    try:
+        report = learn_batch(args.directory, args.output, workers=args.workers, scheduler=args.scheduler,
+                             pattern=args.pattern, load_options=load, progress=verbosity >= 0 and sys.stderr,
+                             timeout=getattr(args, "timeout", DEFAULT_TIMEOUT), options=options)
+    except (PcpgError, OSError) as exc:
+        print(f"pcpg learn-batch: error: {cli_message(_one_line(exc))}", file=sys.stderr, flush=True)
+        return 1
+    except KeyboardInterrupt:
+        print("\npcpg learn-batch: interrupted", file=sys.stderr, flush=True)
+        return 130
+    if verbosity >= 0:
+        print(cli_message(report.table()), flush=True)  # the reasons name the flags
+        print(f"wrote {Path(args.output) / SUMMARY_JSON} and {SUMMARY_CSV}", flush=True)
+    return 0 if report.ok else 1
+
+
+def _run_batch(args, console: Console) -> int:
     args.verbosity = console.verbosity
-    return batch.run(args)
+    return run_batch(args)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

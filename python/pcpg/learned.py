@@ -8,7 +8,7 @@ import numpy as np
 
 from .pattern import Pattern
 
-__all__ = ["LearnResult", "LearnHistory"]
+__all__ = ["LearnResult", "LearnHistory", "kept_round"]
 
 
 @dataclass(frozen=True)
@@ -70,3 +70,16 @@ class LearnResult:
     def __repr__(self) -> str:
         return (f"LearnResult({self.pattern!r}, rounds={len(self.rounds)}, "
                 f"wall_time={self.wall_time:.2f} s)")
+
+
+def kept_round(rounds) -> dict | None:
+    """The round whose pattern was kept: the one the core marked ``best`` (the round log,
+    ``rsl-rounds/1``), else the last; None without rounds. Entries that are not objects are
+    skipped (a pattern file's provenance is free-form)."""
+    if not isinstance(rounds, (list, tuple)):
+        return None
+    dicts = [r for r in rounds if isinstance(r, dict)]
+    for r in dicts:
+        if r.get("best") is True:
+            return r
+    return dicts[-1] if dicts else None

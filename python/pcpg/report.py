@@ -43,6 +43,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from .cleaning import summary_lines, time_used
+from .learned import kept_round
 from .retarget import retargeting_line
 
 __all__ = ["write_report", "write_failure_report", "key_numbers", "observations", "held_joints", "period_estimate",
@@ -183,16 +184,6 @@ def _round_times(rounds):
             return []
         t += float(d)
     return starts
-
-
-def final_round(rounds):
-    """The round whose pattern was kept (``best``), else the last one; None without rounds."""
-    if not rounds:
-        return None
-    for r in rounds:
-        if r.get("best"):
-            return r
-    return rounds[-1]
 
 
 def _count(value) -> float:
@@ -924,10 +915,10 @@ def key_numbers(demonstration=None, learn_result=None, pattern=None, simulation=
     if learn_result is not None:
         r = learn_result
         if r.rounds:
-            err = final_round(r.rounds).get("error")
+            err = kept_round(r.rounds).get("error")
             if _finite(err):
                 add("learning", "waveform error", f"{float(err):.4f} (RMS over one cycle / std)", float(err))
-            ce = final_round(r.rounds).get("channel_error")
+            ce = kept_round(r.rounds).get("channel_error")
             if ce and len(ce) == r.pattern.n_channels:
                 held = set(held_joints(demonstration)) if demonstration is not None else set()
                 order = [i for i in np.argsort(ce) if r.pattern.channel_names[i] not in held]
@@ -976,7 +967,7 @@ def observations(learn_result=None, pattern=None, simulation=None, generated=Non
         notes.append(f"The learned fundamental is {100 * rel:.2f} % {'off' if rel > 0.01 else 'from'} the "
                      f"frequency the recording was generated with ({f:.3f} Hz).")
     if learn_result is not None and learn_result.rounds:
-        r = final_round(learn_result.rounds)
+        r = kept_round(learn_result.rounds)
         tol = learn_result.options.get("tolerance") if isinstance(learn_result.options, Mapping) else None
         err, ce = r.get("error"), r.get("channel_error")
         if _finite(err) and tol and float(err) > float(tol) and ce and len(ce) == p.n_channels:
@@ -1214,7 +1205,7 @@ def write_report(directory, *, demonstration=None, learn_result=None, pattern=No
     figures = {}
     channel_error = None
     if learn_result is not None and learn_result.rounds:
-        ce = final_round(learn_result.rounds).get("channel_error")
+        ce = kept_round(learn_result.rounds).get("channel_error")
         if ce and len(ce) == pattern.n_channels:
             channel_error = dict(zip(pattern.channel_names, map(float, ce)))
     if demonstration is not None and pattern is not None:
