@@ -115,6 +115,28 @@ def test_kinect_long_gap_keeps_longest_good_stretch(tmp_path):
     assert d2.n_frames == n and d2.cleaning["filled"]["RElbow"] == 30
 
 
+def test_kinect_shoulder_hidden_longer_than_max_gap_is_placed_from_the_other(tmp_path):
+    """A hand waving in front of the body hides the shoulder behind it for longer than max_gap
+    (MSR a02_s08_e02: 0.7 s twice); the shoulders are rigidly linked, so the hidden one is placed
+    from the other instead of cutting the recording down to the stretch after the last gap."""
+    n = 200
+    t = np.arange(n) / 30
+    left, right, P = kinect_body(t, seed=3)
+    untracked = [(f, "ShoulderRight") for f in range(50, 80)] + [(f, "ShoulderLeft") for f in range(120, 150)]
+    f = tmp_path / "k.txt"
+    write_kinect(f, t, P, untracked=untracked)
+    d = load_demonstration(f, **raw())
+    assert d.n_frames == n and d.cleaning["dropped_gaps"] == 0
+    assert d.cleaning["filled"]["RShoulder"] == 30 and d.cleaning["filled"]["LShoulder"] == 30
+    assert any("placed from LShoulder" in note for note in d.cleaning["notes"])
+    assert_close_deg(d, "L", left, 1.0)
+    assert_close_deg(d, "R", right, 1.0)
+    # both shoulders hidden at once: nothing to place them from, the gap is cut as before
+    both = [(f, j) for f in range(50, 80) for j in ("ShoulderRight", "ShoulderLeft")]
+    write_kinect(f, t, P, untracked=both)
+    assert load_demonstration(f, **raw()).n_frames == n - 80
+
+
 def test_kinect_tracking_state_column_gives_confidence(tmp_path):
     n = 60
     t = np.arange(n) / 30

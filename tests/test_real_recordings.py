@@ -45,9 +45,9 @@ def test_rsl_learns_the_trustworthy_recordings_at_their_period(evaluation):
               if r["trustworthy"] and not r["methods"]["rsl"].get("within")]
     # Measured: 24 of 26 within 5 % (9 of 29 recordings were learned at all before round 0 started
     # from the recording's own period estimate); fewer is a regression. The two missed:
-    # a02_s08_e02 (the loader keeps 1.4 s of 3.9 s: the shoulders are untracked for up to 1.3 s)
-    # and a01_s08_e02 (its repetition holds under 5 % of the retargeted arms' motion).
-    assert rsl["learned_within"] >= 24, missed
+    # a02_s08_e02 (the loader kept 1.4 s of 3.9 s: a shoulder hidden by the waving hand was cut;
+    # it is placed from the other shoulder now, 25 of 26) and a01_s08_e02.
+    assert rsl["learned_within"] >= 25, missed
     for other in ("fourier", "afs"):
         assert rsl["learned_within"] >= summary["methods"][other]["learned_within"], other
 
@@ -82,3 +82,17 @@ def test_the_loop_of_a_short_recording_stays_at_the_recordings_period():
     assert max(lengths[1:]) / min(lengths[1:]) - 1 < 0.002, lengths
     assert abs(result.pattern.period / estimate - 1) < 0.01, (result.pattern.period, estimate)
     assert abs(result.pattern.period / 0.631 - 1) <= 0.05
+
+
+def test_a_shoulder_hidden_by_the_waving_hand_does_not_cut_the_recording():
+    """In a02_s08_e02 (horizontal wave, 3.9 s, reference 1.019 s) the hand passes in front of its
+    shoulder twice per cycle and the tracker loses that shoulder for 0.7 s at a time; the loader
+    cut the recording to the 1.4 s after the last gap (the arm being lowered), which both rsl and
+    fourier refused. The hidden shoulder is placed from the other one now."""
+    import pcpg
+
+    demo = pcpg.load_demonstration(SHARED / "demos" / "msr_action3d_kinect" / "a02_s08_e02_skeleton3D.txt")
+    assert demo.duration >= 3.5, demo.cleaning["segment"]
+    assert demo.cleaning["dropped_gaps"] == 0
+    result = pcpg.learn(demo.time, demo.angles, demo.joint_names)
+    assert abs(result.pattern.period / 1.019 - 1) <= 0.05, result.pattern.period

@@ -6,7 +6,11 @@ Steps, in the order :func:`pcpg.load_demonstration` applies them:
    interpolation) onto a uniform grid at the nominal rate (the median sampling interval unless
    declared). Samples of a point that were not tracked (all zero) or below the confidence
    threshold are treated as missing; gaps up to ``max_gap`` seconds are bridged by interpolation
-   ("filled"), longer gaps are cut: the longest stretch where every required point is good is kept.
+   ("filled"). A shoulder hidden for longer (a waving hand passes in front of it) is placed by
+   :func:`bridge_from_partner` at the other shoulder plus the shoulder-to-shoulder vector
+   interpolated across the gap: the shoulders are rigidly linked by the torso, and the other one
+   is tracked. Gaps left after that are cut: the longest stretch where every required point is
+   good is kept.
 2. :func:`lowpass`: zero-phase Butterworth low-pass (``scipy.signal.sosfiltfilt``).
 3. Retargeting (in :mod:`pcpg.retarget`), continuous and saturated at NAO's limits.
 4. :func:`detect_rhythmic_segment`: the start and end of the recording where the arms are raised
@@ -42,6 +46,7 @@ __all__ = [
     "limits_text",
     "uniform_grid",
     "fill_gaps",
+    "bridge_from_partner",
     "longest_run",
     "lowpass",
     "detect_rhythmic_segment",
@@ -65,7 +70,8 @@ class CleaningReport:
     invalid : dict
         Input samples per point that were untracked or below the confidence threshold.
     filled : dict
-        Grid samples per point bridged by interpolation across a short gap.
+        Grid samples per point bridged by interpolation across a short gap, or (a shoulder) placed
+        from the other shoulder across a longer one.
     dropped : int
         Grid samples removed in total (long gaps, rhythm trimming).
     dropped_gaps : int
@@ -285,6 +291,35 @@ def fill_gaps(
     good = inside & ~(in_gap & (span > max_gap))
     filled = int(np.count_nonzero(in_gap & good))
     return out, good, filled
+
+
+def bridge_from_partner(
+    values: np.ndarray, good: np.ndarray, partner: np.ndarray, partner_good: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, int]:
+    """Place a point where it is missing from a partner rigidly linked to it (one shoulder from
+    the other: the torso carries both).
+
+    Where ``good`` is False and ``partner_good`` True, the point becomes the partner plus the
+    offset ``values - partner``, interpolated linearly in sample index between the samples where
+    both are good (held at the nearest such sample beyond them). Nothing changes when the two
+    are never good together.
+
+    Returns ``(values, good, bridged)``: the completed track, its new good mask and the number of
+    samples placed.
+    """
+    values = np.array(values, dtype=float)
+    good = np.asarray(good, dtype=bool)
+    partner_good = np.asarray(partner_good, dtype=bool)
+    both = np.flatnonzero(good & partner_good)
+    missing = np.flatnonzero(~good & partner_good)
+    if both.size == 0 or missing.size == 0:
+        return values, good.copy(), 0
+    offset = values[both] - partner[both]
+    for k in range(values.shape[1]):
+        values[missing, k] = partner[missing, k] + np.interp(missing, both, offset[:, k])
+    out = good.copy()
+    out[missing] = True
+    return values, out, int(missing.size)
 
 
 def longest_run(mask: np.ndarray) -> tuple[int, int]:

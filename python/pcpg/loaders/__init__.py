@@ -20,8 +20,8 @@ import re
 import numpy as np
 
 from .. import nao
-from ..cleaning import (MAX_RATE, MIN_RATE, CleaningReport, detect_rhythmic_segment, fill_gaps, longest_run, lowpass,
-                        uniform_grid)
+from ..cleaning import (MAX_RATE, MIN_RATE, CleaningReport, bridge_from_partner, detect_rhythmic_segment, fill_gaps,
+                        longest_run, lowpass, uniform_grid)
 from ..demonstration import Demonstration
 from ..errors import DemonstrationError
 from ..retarget import clip_to_limits, labels_mirrored, mirror_angles, retarget_arms, _swap_sides
@@ -371,8 +371,17 @@ def points_to_demonstration(
             raise DemonstrationError(f"too few frames ({grid.size}) after resampling", path=path)
         good_all = np.ones(grid.size, dtype=bool)
         new_pts, filled = {}, {}
+        resampled = {k: fill_gaps(time, pts[k], valid[k], grid, max_gap) for k in pts}
+        for k, partner in (("LShoulder", "RShoulder"), ("RShoulder", "LShoulder")):
+            vals, good, nf = resampled[k]
+            # a shoulder hidden longer than max_gap (a hand in front of it), placed from the other
+            vals, good, bridged = bridge_from_partner(vals, good, resampled[partner][0], resampled[partner][1])
+            resampled[k] = (vals, good, nf + bridged)
+            if bridged:
+                report.notes.append(f"{k} hidden in {bridged} samples beyond the fill limit: placed from {partner} "
+                                    "(the shoulder-to-shoulder vector interpolated across the gap)")
         for k in list(pts):
-            vals, good, nf = fill_gaps(time, pts[k], valid[k], grid, max_gap)
+            vals, good, nf = resampled[k]
             if k in required:
                 if good.sum() < MIN_FRAMES:
                     raise DemonstrationError(
