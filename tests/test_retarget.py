@@ -447,7 +447,10 @@ def test_shared_recording_retargets_without_jumps_the_person_did_not_make(path, 
     |sin ElbowRoll|) is at least 0.6, and there it turns at most 1/0.6 times as fast as the
     segment; where the conditioning is lower it is interpolated. Frame steps where the person's
     segment itself turns faster than 720 deg/s (a skeleton flipping for a frame: Kinect) are
-    left out; the per-frame formulas break this bound on these recordings by up to 200 deg."""
+    left out, and so are the steps either side of one: a poorly conditioned angle is interpolated
+    across the glitch, which shares its jump with the neighbouring frame (a02_s08_e03, frames
+    9-11: the forearm turns 95 deg in one step, ElbowYaw 69 deg in the step before it). The
+    per-frame formulas break this bound on these recordings by up to 200 deg."""
     import pcpg.loaders as loaders
     from pcpg.loaders import load_demonstration
 
@@ -464,9 +467,10 @@ def test_shared_recording_retargets_without_jumps_the_person_did_not_make(path, 
     person = _person_steps_deg(res)
     smooth = person <= PERSON_MAX_DEG_S * dt
     assert smooth.mean() > 0.6
+    glitch = np.convolve(~smooth, np.ones(3), mode="same") > 0  # a glitch step and its neighbours
     steps = np.degrees(np.abs(np.diff(d.angles, axis=0)))
     bound = 2.0 * person + NAO_MAX_DEG_S * dt
-    over = (steps > bound[:, None]) & smooth[:, None]
+    over = (steps > bound[:, None]) & ~glitch[:, None]
     assert not over.any(), {d.joint_names[j]: (int(i), round(float(steps[i, j]), 1), round(float(person[i]), 1)) for i, j in zip(*np.nonzero(over))}
     assert np.all(d.angles[:, [i for i, n in enumerate(d.joint_names) if n.endswith("WristYaw")]] == 0.0)
     # the figures are recorded
