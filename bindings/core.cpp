@@ -186,6 +186,16 @@ PYBIND11_MODULE(_core, m) {
         },
         "times"_a, "values"_a, "options"_a = pcpg::PeriodOptions{});
 
+  m.def("repeat_error",
+        [](const Eigen::Ref<const RowMatrix>& values, int lag, const Eigen::Ref<const Eigen::VectorXd>& weight,
+           const Eigen::Ref<const Eigen::VectorXd>& variance) {
+          if (weight.size() != values.cols() || variance.size() != values.cols())
+            throw py::value_error("weight and variance need one value per channel (" + std::to_string(values.cols()) + ")");
+          return pcpg::repeat_error(values.data(), static_cast<int>(values.rows()), static_cast<int>(values.cols()), lag,
+                                    weight.data(), variance.data());
+        },
+        "values"_a, "lag"_a, "weight"_a, "variance"_a);
+
   py::class_<pcpg::Pattern, std::shared_ptr<pcpg::Pattern>>(m, "Pattern")
       .def(py::init([](double fundamental, const std::vector<py::tuple>& channels, const std::string& provenance) {
              std::vector<pcpg::Channel> out;

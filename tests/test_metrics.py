@@ -114,3 +114,28 @@ def test_waveform_error_is_zero_for_the_cycle_and_large_for_a_wrong_one():
     assert waveform_error(wrong, t, x) > 0.1  # the fold at a wrong period smears the reference too
     with pytest.raises(pcpg.LearningError, match="shorter than one period"):
         waveform_error(fit, t[:50], x[:50])
+
+
+def test_repeat_error_is_the_weighted_difference_one_lag_later():
+    """pcpg.metrics.repeat_error (the core's): ~0 at the period, 2 half a period later for a sine,
+    ~1 for noise; a channel of weight 0 does not enter it; the loader's rhythmic segment and the
+    learner's periodicity both read it."""
+    from pcpg.metrics import repeat_error
+
+    rng = np.random.default_rng(0)
+    t = _t(10.0, 50.0)
+    sine = np.sin(2 * np.pi * 1.0 * t)
+    noise = rng.standard_normal(t.size)
+    x = np.column_stack([sine, noise])
+    var = x.var(axis=0)
+    e = repeat_error(x, 50, [1.0, 0.0], var)
+    assert e.shape == (t.size - 50,) and np.abs(e).max() < 1e-12
+    assert np.mean(repeat_error(x, 25, [1.0, 0.0], var)) == pytest.approx(2.0, rel=0.02)
+    assert np.mean(repeat_error(x, 50, [0.0, 1.0], var)) == pytest.approx(1.0, abs=0.1)
+    w = np.array([0.7, 0.3])
+    want = np.sum(w * (x[37:] - x[:-37]) ** 2, axis=1) / (2 * np.sum(w * var))
+    assert np.allclose(repeat_error(x, 37, w, var), want, rtol=1e-12, atol=1e-15)
+    assert repeat_error(x, 0, w, var).size == 0 and repeat_error(x, t.size, w, var).size == 0
+    assert repeat_error(x, 10, [0.0, 0.0], var).size == 0
+    with pytest.raises(pcpg.PcpgError, match="one weight and one variance per channel"):
+        repeat_error(x, 10, [1.0], var)

@@ -256,4 +256,23 @@ PeriodEstimate estimate_period(const SignalView& s, const PeriodOptions& o) {
   return e;
 }
 
+std::vector<double> repeat_error(const double* values, int samples, int channels, int lag, const double* weight,
+                                 const double* variance) {
+  std::vector<double> out;
+  if (lag < 1 || lag >= samples || channels < 1) return out;
+  double den = 0.0;
+  for (int c = 0; c < channels; ++c) den += weight[c] * 2.0 * variance[c];
+  if (!(den > 0.0)) return out;
+  out.assign(static_cast<size_t>(samples - lag), 0.0);
+  for (int t = 0; t + lag < samples; ++t) {
+    const double* a = values + static_cast<size_t>(t) * static_cast<size_t>(channels);
+    const double* b = a + static_cast<size_t>(lag) * static_cast<size_t>(channels);
+    double sum = 0.0;
+    for (int c = 0; c < channels; ++c)
+      if (weight[c] != 0.0) sum += weight[c] * (b[c] - a[c]) * (b[c] - a[c]);
+    out[static_cast<size_t>(t)] = sum / den;
+  }
+  return out;
+}
+
 }  // namespace pcpg

@@ -5,6 +5,7 @@
 
 #include "golden.hpp"
 #include "pcpg/math.hpp"
+#include "pcpg/metrics.hpp"
 
 namespace pcpg::detail {
 namespace {
@@ -217,15 +218,19 @@ double periodicity(const SignalView& s, const Normalization& norm, const std::ve
   const Eigen::MatrixXd grid = resample(s, norm, 0.0, D, n);
   const int lag = static_cast<int>(std::lround(kTwoPi / w / (D / n)));
   if (lag < 1 || lag >= n) return 0.0;
-  double num = 0.0, den = 0.0;
+  // The mean of repeat_error (pcpg/metrics.hpp) over the whole grid: the loader's measure of
+  // where a recording is rhythmic, taken over all of it.
+  const int C = static_cast<int>(grid.rows());
+  std::vector<double> wc(static_cast<size_t>(C), 0.0), var(static_cast<size_t>(C), 0.0);
   for (int c : active) {
-    const Eigen::VectorXd v = grid.row(c).transpose();
-    const Eigen::VectorXd head = v.head(n - lag), tail = v.tail(n - lag);
-    const double mean = v.mean();
-    num += weight[c] * (tail - head).squaredNorm() / (n - lag);
-    den += weight[c] * 2.0 * (v.array() - mean).square().sum() / n;
+    wc[static_cast<size_t>(c)] = weight[c];
+    var[static_cast<size_t>(c)] = (grid.row(c).array() - grid.row(c).mean()).square().sum() / n;
   }
-  return den > 0.0 ? 1.0 - num / den : 0.0;
+  const std::vector<double> e = repeat_error(grid.data(), n, C, lag, wc.data(), var.data());  // grid: C x n, sample-major
+  if (e.empty()) return 0.0;
+  double sum = 0.0;
+  for (double v : e) sum += v;
+  return 1.0 - sum / static_cast<double>(e.size());
 }
 
 bool propose_constant_tempo(const SignalView& s, const Normalization& norm, const std::vector<int>& active,

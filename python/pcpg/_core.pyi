@@ -9,7 +9,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['AdaptiveFourier', 'CoreError', 'History', 'Integrator', 'Learner', 'LearningGains', 'PATTERN_FORMAT_VERSION', 'Pattern', 'PatternGenerator', 'PeriodEstimate', 'PeriodOptions', 'Result', 'RslOptions', 'RslOutcome', 'RslRound', 'StopReason', 'compute_normalization', 'estimate_period', 'learn_rsl', 'make_afs_pattern', 'make_pattern']
+__all__: list[str] = ['AdaptiveFourier', 'CoreError', 'History', 'Integrator', 'Learner', 'LearningGains', 'PATTERN_FORMAT_VERSION', 'Pattern', 'PatternGenerator', 'PeriodEstimate', 'PeriodOptions', 'Result', 'RslOptions', 'RslOutcome', 'RslRound', 'StopReason', 'compute_normalization', 'estimate_period', 'learn_rsl', 'make_afs_pattern', 'make_pattern', 'repeat_error']
 class CoreError(ValueError):
     """A call into the core failed: result (a Result), operation, and detail (the core's message)."""
     result: Result
@@ -789,3 +789,5 @@ def make_afs_pattern(afs: AdaptiveFourier, names: collections.abc.Sequence[str],
 def make_pattern(learner: Learner, names: collections.abc.Sequence[str], provenance: str = '{}', min_amplitude: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> Pattern:
     ...
 PATTERN_FORMAT_VERSION: int = 1
+def repeat_error(values: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]", "flags.c_contiguous"], lag: typing.SupportsInt | typing.SupportsIndex, weight: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], variance: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]) -> list[float]:
+    ...

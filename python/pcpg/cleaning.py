@@ -383,7 +383,9 @@ def detect_rhythmic_segment(
     times periodicity squared). The periodicity error
     ``e(t) = sum_c a_c (x_c(t) - x_c(t + P))^2 / var_c / (2 sum_c a_c)`` (variances of the middle
     half) is ~0 in a steady rhythm, ~1 for unrelated motion and larger for a transition that shifts
-    the posture; a joint that moves without the rhythm does not enter it. The kept segment starts at the first t whose mean e over the next period is
+    the posture; a joint that moves without the rhythm does not enter it (e is
+    :func:`pcpg.metrics.repeat_error`, the measure whose mean over a whole signal is the learner's
+    periodicity). The kept segment starts at the first t whose mean e over the next period is
     below ``threshold`` (and where the motion variance over a period, before and after t, is at
 least ``min_energy`` of the middle half's: a still pose repeats itself too) and ends one period
 after the last such t; each end is cut by at most
@@ -420,9 +422,10 @@ after the last such t; each end is cut by at most
     if T < min_cycles * P or P < 2:
         return {**full, "reason": f"fewer than {min_cycles:g} periods; nothing cut"}
     a = estimate.channel_weight / var  # weight per unit variance: the joints that carry the rhythm
+    # e[t]: the core's repeat error one period later (the learner's periodicity is 1 - its mean)
+    e = metrics.repeat_error(x, P, a, var)
     x = x * np.sqrt(a)
     var = var * a
-    e = np.sum((x[:-P] - x[P:]) ** 2, axis=1) / (2.0 * var.sum())
     m = _moving_mean(e, P)  # m[i]: mean of e over [i, i+P)
     # motion energy over one period, relative to the middle: a still pose repeats itself too
     mean_p = np.column_stack([_moving_mean(x[:, c], P) for c in range(x.shape[1])])

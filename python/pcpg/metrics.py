@@ -4,7 +4,9 @@ baselines and the benchmarks.
 :func:`estimate_period` is the period of a recording's rhythm read from the recording itself
 (its autocorrelation), computed by the C++ core (``pcpg/metrics.hpp``): the same estimate starts
 the first round of repeated suggestion learning, finds the rhythmic segment when a recording is
-loaded, and seeds the Fourier baseline.
+loaded, and seeds the Fourier baseline. :func:`repeat_error` is how far a recording is from
+repeating itself one period later, sample by sample (also the core's): the loader averages it over
+a sliding period to find the rhythmic segment, the learner over the whole signal (its periodicity).
 
 :func:`waveform_error` is how well a learned Pattern reproduces one cycle of a recording
 (DESIGN.md, "Measuring how well a pattern was learned"); the real-recording benchmark judges
@@ -22,7 +24,7 @@ import numpy as np
 from . import _core
 from .errors import LearningError
 
-__all__ = ["PeriodEstimate", "cycle_error", "estimate_period", "waveform_error"]
+__all__ = ["PeriodEstimate", "cycle_error", "estimate_period", "repeat_error", "waveform_error"]
 
 
 @dataclass(frozen=True)
@@ -140,6 +142,24 @@ def estimate_period(time, signals, band=(0.2, 5.0)) -> PeriodEstimate:
         acf=acf,
         reason=str(e.reason),
     )
+
+
+def repeat_error(values, lag: int, weight, variance) -> np.ndarray:
+    """How far ``values`` (T, C) on a uniform grid are from repeating ``lag`` samples later, per
+    sample: ``e[t] = sum_c weight_c (x_c[t + lag] - x_c[t])**2 / (2 sum_c weight_c variance_c)``
+    for t < T - lag, computed by the C++ core (``pcpg/metrics.hpp``; the learner's periodicity of
+    a signal is 1 - the mean of e with the signal's own variances). About 0 in a steady rhythm,
+    about 1 for unrelated motion of the given variances. Empty when ``lag`` is not in [1, T) or
+    the weighted variances sum to 0."""
+    x = np.ascontiguousarray(values, dtype=float)
+    if x.ndim == 1:
+        x = x[:, None]
+    w = np.ascontiguousarray(weight, dtype=float).reshape(-1)
+    v = np.ascontiguousarray(variance, dtype=float).reshape(-1)
+    if x.ndim != 2 or w.size != x.shape[1] or v.size != x.shape[1]:
+        raise LearningError(f"values (shape {x.shape}) need one weight and one variance per channel "
+                            f"(got {w.size} and {v.size})")
+    return np.asarray(_core.repeat_error(x, int(lag), w, v), dtype=float)
 
 
 def waveform_error(pattern, time, signals, *, bins: int = 128) -> float:

@@ -31,6 +31,27 @@ TEST(EstimatePeriod, MissingFundamentalGivesTheTruePeriod) {
   EXPECT_NEAR(e.cycles, 30.0 * 0.8, 0.5);
 }
 
+TEST(RepeatError, ZeroAtThePeriodTwoHalfAPeriodLaterAndChannelsOfWeightZeroSkipped) {
+  // 1 Hz sine at 50 Hz in channel 0; channel 1 of weight 0 holds anything, even a NaN.
+  const int n = 500, C = 2;
+  std::vector<double> x(static_cast<size_t>(n * C));
+  for (int t = 0; t < n; ++t) {
+    x[static_cast<size_t>(t * C)] = std::sin(kTwoPi * t / 50.0);
+    x[static_cast<size_t>(t * C + 1)] = t == 7 ? std::nan("") : 0.01 * t;
+  }
+  const double weight[] = {1.0, 0.0}, variance[] = {0.5, 1.0};
+  const std::vector<double> at_period = pcpg::repeat_error(x.data(), n, C, 50, weight, variance);
+  ASSERT_EQ(at_period.size(), static_cast<size_t>(n - 50));
+  for (double e : at_period) EXPECT_NEAR(e, 0.0, 1e-12);
+  double mean = 0.0;
+  for (double e : pcpg::repeat_error(x.data(), n, C, 25, weight, variance)) mean += e / (n - 25);
+  EXPECT_NEAR(mean, 2.0, 1e-9);  // x(t + T/2) = -x(t): 4 x^2 / (2 var), var of a unit sine 1/2
+  EXPECT_TRUE(pcpg::repeat_error(x.data(), n, C, 0, weight, variance).empty());
+  EXPECT_TRUE(pcpg::repeat_error(x.data(), n, C, n, weight, variance).empty());
+  const double none[] = {0.0, 0.0};
+  EXPECT_TRUE(pcpg::repeat_error(x.data(), n, C, 10, none, variance).empty());
+}
+
 TEST(EstimatePeriod, ChannelsWithoutTheRhythmDoNotVetoIt) {
   std::mt19937 rng(3);
   std::normal_distribution<double> noise(0.0, 1.0);

@@ -84,4 +84,14 @@ struct PeriodEstimate {
 /// found = false with the reason.
 PeriodEstimate estimate_period(const SignalView& signal, const PeriodOptions& options = {});
 
+/// How far a signal on a uniform grid is from repeating itself `lag` samples later, sample by
+/// sample: e(t) = sum_c weight_c (x_c(t + lag) - x_c(t))^2 / (2 sum_c weight_c variance_c) for
+/// t = 0 .. samples - lag - 1 (channels with weight 0 are skipped). About 0 in a steady rhythm at
+/// that lag, about 1 for unrelated motion of the given variances. Its mean over a whole signal,
+/// with the signal's own variances, is 1 - the learner's periodicity of it; the loader averages
+/// it over a sliding period to find where a recording is rhythmic. `values`: samples x channels,
+/// sample-major. Empty when lag is not in [1, samples) or sum_c weight_c variance_c <= 0.
+std::vector<double> repeat_error(const double* values, int samples, int channels, int lag, const double* weight,
+                                 const double* variance);
+
 }  // namespace pcpg
