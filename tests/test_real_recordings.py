@@ -94,5 +94,5 @@ def test_a_shoulder_hidden_by_the_waving_hand_does_not_cut_the_recording():
     demo = pcpg.load_demonstration(SHARED / "demos" / "msr_action3d_kinect" / "a02_s08_e02_skeleton3D.txt")
     assert demo.duration >= 3.5, demo.cleaning["segment"]
     assert demo.cleaning["dropped_gaps"] == 0
-    result = pcpg.learn(demo.time, demo.angles, demo.joint_names)
+    result = pcpg.learn(demo)
     assert abs(result.pattern.period / 1.019 - 1) <= 0.05, result.pattern.period
