@@ -82,3 +82,23 @@ def test_the_loop_of_a_short_recording_stays_at_the_recordings_period():
     assert max(lengths[1:]) / min(lengths[1:]) - 1 < 0.002, lengths
     assert abs(result.pattern.period / estimate - 1) < 0.01, (result.pattern.period, estimate)
     assert abs(result.pattern.period / 0.631 - 1) <= 0.05
+
+
+def test_rsl_waveform_error_against_fourier_at_rsls_period(evaluation):
+    """Target 2 of the benchmark, where it is met: rsl's waveform error at most 1.1x that of the
+    Fourier fit at rsl's own period. On the short Kinect takes the loop used to hold two or three
+    periods of a recording that holds three or four (the count of periods allowed for the whole
+    splice range, and a seam preferred to a period more), so the pattern was the mean of part of
+    the take while the waveform error folds all of it: a02_s08_e01 (4.06 periods) 0.76 against
+    0.18, a11_s08_e03 (3.1 periods) 1.10 against 0.40. Looping the most whole periods that fit
+    gives 0.16 and 0.44. Not yet met on 11 of the 24 (the run and wave-both-hands takes among
+    them): at least 13 are within 1.1x."""
+    _, rows, summary = evaluation
+    ratio = {}
+    for r in rows:
+        e = r["methods"]["rsl"]
+        if r["trustworthy"] and e.get("within") and e.get("fourier_at_rsl_period"):
+            ratio[r["recording"]] = e["waveform_error"] / e["fourier_at_rsl_period"]
+    for name in ("a02_s08_e01_skeleton3D.txt", "a11_s08_e03_skeleton3D.txt"):
+        assert ratio[name] <= 1.1, (name, ratio[name])
+    assert summary["methods"]["rsl"]["within_1_1x_fourier"] >= 13, ratio

@@ -218,7 +218,11 @@ void splice_loop(const SignalView& s, const Normalization& norm, double period, 
   const int ng = static_cast<int>(std::ceil(Dc / grid_dt)) + 1;
   const Eigen::MatrixXd g = resample(s, norm, 0.0, Dc, ng);
   const double h = Dc / ng;
-  const int periods = static_cast<int>(std::floor(Dc / (period * (1.0 + t.splice_range))));
+  // The most whole periods that fit with the two grid points a seam is judged over at least: a
+  // recording of 4.06 periods loops four of them (the count with the whole splice_range added,
+  // three, left a quarter of a short recording unlearned while the waveform error and the
+  // Fourier fit see all of it).
+  const int periods = static_cast<int>(std::floor((Dc - 2.0 * h) / period));
   const int quarter = std::max(2, static_cast<int>(std::lround(t.splice_seam_periods * period / h)));
   int span = quarter;  // grid points the seam is judged over, for the window count at hand
   auto seam_of = [&](int si, int li) {
@@ -233,8 +237,9 @@ void splice_loop(const SignalView& s, const Normalization& norm, double period, 
   for (int n_p = std::max(2, periods); n_p >= std::max(2, periods - 1); --n_p) {
     span = std::clamp(ng - 1 - static_cast<int>(std::lround(n_p * period / h)), 2, quarter);
     // Prefer longer windows: they hold more of the demonstration (a loop of two of a
-    // recording's three periods leaves a third of it unlearned).
-    const double longer = static_cast<double>(periods) / n_p;
+    // recording's three periods leaves a third of it unlearned). A seam is weighed by the
+    // ratio of lengths to the power splice_coverage_power.
+    const double longer = std::pow(static_cast<double>(periods) / n_p, t.splice_coverage_power);
     for (int li = static_cast<int>(std::floor(n_p * period * (1.0 - t.splice_range) / h)); li <= static_cast<int>(std::ceil(n_p * period * (1.0 + t.splice_range) / h)); ++li) {
       // The seam decides the length only where it clearly prefers one: on a noisy recording
       // every length has about the same seam, and the window's edge, 3 % off, would win by
@@ -244,7 +249,7 @@ void splice_loop(const SignalView& s, const Normalization& norm, double period, 
       const double off = (li * h / (n_p * period) - 1.0) / t.splice_prior_scale;
       const double prior = 1.0 + off * off;
       for (int si = 0; si + li + span < ng; si += std::max(1, span / 4)) {
-        const double seam = seam_of(si, li) * longer * longer * prior;
+        const double seam = seam_of(si, li) * longer * prior;
         if (seam < best) {
           best = seam;
           best_si = si;

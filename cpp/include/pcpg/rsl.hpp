@@ -119,6 +119,12 @@ struct RslTuning {
   double splice_prior_scale = 0.01;
   /// The seam is judged over this many periods after both ends.
   double splice_seam_periods = 0.25;
+  /// The loop holds the most whole periods that fit in the recording, or one fewer when its
+  /// seam is better by more than (most / fewer) to this power: the loop is what the oscillators
+  /// learn, and a period left out of a 3-4 period recording is a quarter or a third of it (at
+  /// power 2 the seam chose two of 3.1 periods on a Kinect take, waveform error 1.10 over the
+  /// whole recording against 0.44 with three).
+  double splice_coverage_power = 4.0;
   /// The loop of the next round is spliced at the recording's own period (the estimate, or its
   /// multiple or fraction) when the round's period is within this (relative) of it; see
   /// rsl::splice_period.
