@@ -218,11 +218,15 @@ void splice_loop(const SignalView& s, const Normalization& norm, double period, 
   const int ng = static_cast<int>(std::ceil(Dc / grid_dt)) + 1;
   const Eigen::MatrixXd g = resample(s, norm, 0.0, Dc, ng);
   const double h = Dc / ng;
-  // The most whole periods that fit with the two grid points a seam is judged over at least: a
-  // recording of 4.06 periods loops four of them (the count with the whole splice_range added,
-  // three, left a quarter of a short recording unlearned while the waveform error and the
-  // Fourier fit see all of it).
-  const int periods = static_cast<int>(std::floor((Dc - 2.0 * h) / period));
+  // Periods that fit with the whole splice_range added; on a short recording, where one period
+  // is at least splice_short_share of it, the most whole periods that fit with the two grid
+  // points a seam is judged over at least: a recording of 4.06 periods loops four of them (the
+  // count with the range added, three, left a quarter of it unlearned while the waveform error
+  // and the Fourier fit see all of it). On a long one a seam judged over two points only is not
+  // worth the one period more.
+  const int allowed = static_cast<int>(std::floor(Dc / (period * (1.0 + t.splice_range))));
+  const int most = static_cast<int>(std::floor((Dc - 2.0 * h) / period));
+  const int periods = period >= t.splice_short_share * Dc ? std::max(allowed, most) : allowed;
   const int quarter = std::max(2, static_cast<int>(std::lround(t.splice_seam_periods * period / h)));
   int span = quarter;  // grid points the seam is judged over, for the window count at hand
   auto seam_of = [&](int si, int li) {

@@ -119,6 +119,10 @@ struct RslTuning {
   double splice_prior_scale = 0.01;
   /// The seam is judged over this many periods after both ends.
   double splice_seam_periods = 0.25;
+  /// A recording in which one period is at least this share loops the most whole periods that
+  /// fit (the seam then judged over what is left, down to two grid points); a longer one the
+  /// periods that fit with the whole splice_range added.
+  double splice_short_share = 0.1;
   /// The loop holds the most whole periods that fit in the recording, or one fewer when its
   /// seam is better by more than (most / fewer) to this power: the loop is what the oscillators
   /// learn, and a period left out of a 3-4 period recording is a quarter or a third of it (at
