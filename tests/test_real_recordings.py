@@ -77,28 +77,32 @@ def test_the_loop_of_a_short_recording_stays_at_the_recordings_period():
     result = pcpg.learn(t[keep] - t[0], a[keep], demo.joint_names)
     rounds = result.pattern.provenance["rounds"]
     estimate = result.pattern.provenance["estimate"]["period"]
-    lengths = [r["loop"][1] for r in rounds]
-    assert len(rounds) >= 2
+    # The final round replays the recording's last whole periods instead of a spliced loop.
+    spliced = [r for r in rounds if "final round on" not in r["decision"]]
+    assert len(spliced) < len(rounds)
+    lengths = [r["loop"][1] for r in spliced]
+    assert len(spliced) >= 2
     assert max(lengths[1:]) / min(lengths[1:]) - 1 < 0.002, lengths
     assert abs(result.pattern.period / estimate - 1) < 0.01, (result.pattern.period, estimate)
     assert abs(result.pattern.period / 0.631 - 1) <= 0.05
 
 
 def test_rsl_waveform_error_against_fourier_at_rsls_period(evaluation):
-    """Target 2 of the benchmark, where it is met: rsl's waveform error at most 1.1x that of the
-    Fourier fit at rsl's own period. On the short Kinect takes the loop used to hold two or three
-    periods of a recording that holds three or four (the count of periods allowed for the whole
-    splice range, and a seam preferred to a period more), so the pattern was the mean of part of
-    the take while the waveform error folds all of it: a02_s08_e01 (4.06 periods) 0.76 against
-    0.18, a11_s08_e03 (3.1 periods) 1.10 against 0.40. Looping the most whole periods that fit
-    gives 0.16 and 0.44. Not yet met on 11 of the 24 (the run and wave-both-hands takes among
-    them): at least 13 are within 1.1x."""
+    """Target 2 of the benchmark: on every trustworthy recording rsl learns, its waveform error is
+    at most 1.1x that of the Fourier fit at rsl's own period. The rounds learn a loop of whole
+    periods placed where its seam is best, and its cycle is the mean of that window only, while
+    the waveform error folds the recording's last whole periods: 11 of 24 met the target
+    (a02_s08_e01 0.76 against 0.18, looping two of its 4.06 periods; wave-both-hands_001 0.079
+    against 0.035, eight of 10.3). The loop of the most whole periods on short recordings, and
+    the final round on the last whole periods, give 24 of 24 (the worst 0.94x, a16_s08_e03)."""
     _, rows, summary = evaluation
     ratio = {}
     for r in rows:
         e = r["methods"]["rsl"]
-        if r["trustworthy"] and e.get("within") and e.get("fourier_at_rsl_period"):
+        if r["trustworthy"] and e.get("within"):
+            assert e.get("waveform_error") is not None and e.get("fourier_at_rsl_period"), r["recording"]
             ratio[r["recording"]] = e["waveform_error"] / e["fourier_at_rsl_period"]
-    for name in ("a02_s08_e01_skeleton3D.txt", "a11_s08_e03_skeleton3D.txt"):
-        assert ratio[name] <= 1.1, (name, ratio[name])
-    assert summary["methods"]["rsl"]["within_1_1x_fourier"] >= 13, ratio
+    assert len(ratio) >= 24
+    over = {name: round(q, 3) for name, q in ratio.items() if q > 1.1}
+    assert not over, over
+    assert summary["methods"]["rsl"]["within_1_1x_fourier"] == summary["methods"]["rsl"]["learned_within"]

@@ -175,8 +175,13 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
   rsl::splice_loop(taught, norm, estimate.period, fs, tune, &loop_start, &loop_length);
   std::vector<std::shared_ptr<const Pattern>> round_pattern;  // per round; null without a fundamental
   std::vector<double> round_periodicity;
+  // The final round (RslTuning::final_round): once the rounds stop, one more learns the
+  // recording's last whole periods, the cycle pcpg.metrics.waveform_error folds.
+  bool final_round = false;
+  int final_index = -1;
+  StopReason final_reason = StopReason::Continue;
 
-  for (int round = 0; round < o.max_rounds; ++round) {
+  for (int round = 0; round < o.max_rounds || final_round; ++round) {
     RslRound rec;
     rec.index = round;
     rec.start_time = simulated;
@@ -251,8 +256,16 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
     // own frequency 1/D (which replaying the recording creates) would pass for a fundamental.
     double lowest = std::max(o.band_low, tune.min_periods * kTwoPi / D);
     if (round == 0) lowest = std::max(lowest, first.slowest * tune.first_round_floor);
-    double wf = lowest < o.band_high
-                    ? rsl::find_fundamental(peaks, weight, lowest, o.band_high, ceiling_guess, o.integer_tolerance, tune)
+    // The final round learns the cycle of the fundamental the rounds settled on: only that one
+    // (within confirm_fundamental) is looked for, and a component the last whole periods hold at
+    // another frequency (half of it, on a take whose cycles alternate) stays out of the pattern.
+    double highest = o.band_high;
+    if (final_round) {
+      lowest = std::max(lowest, fundamental_prev * (1.0 - tune.confirm_fundamental));
+      highest = fundamental_prev * (1.0 + tune.confirm_fundamental);
+    }
+    double wf = lowest < highest
+                    ? rsl::find_fundamental(peaks, weight, lowest, highest, ceiling_guess, o.integer_tolerance, tune)
                     : 0.0;
     // The oscillators' reading at the end of the round is the local tempo there (a person's
     // tempo drifts within the loop); the loop's mean is the one the pattern wants, and the one
@@ -341,6 +354,29 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
     // ---- Decide -----------------------------------------------------------------------------
     rec.stop = rsl::decide(facts, o);
     rec.decision = rsl::decision_text(rec.stop, facts, o);
+    // The loop the rounds learned is a window of whole periods placed where its seam is best,
+    // often not the last periods of the recording (and on a short one fewer than it holds): its
+    // cycle is the mean of that window. The final round replays the last whole periods of the
+    // recording, frequencies warm-started at the kept fundamental, and its pattern is the mean
+    // cycle of all of them. Not after a tempo-corrected copy (its time line is not the
+    // recording's) or when the loop already is that window.
+    const int whole = static_cast<int>(std::floor(D / period + 1e-9));
+    const double last_start = std::max(0.0, D - whole * period);
+    bool go_final = false;
+    if (final_round) {
+      rec.stop = final_reason;
+      rec.decision = rsl::decision_text(final_reason, facts, o) + "; final round on the recording's last " +
+                     std::to_string(whole) + " whole periods";
+      final_index = round;
+    } else if (tune.final_round && rec.stop != StopReason::Continue && !warped && !facts.switch_signal &&
+               whole >= 2 && (std::abs(loop_start - last_start) > period / 64.0 ||
+                              std::abs(loop_length / (whole * period) - 1.0) > 1e-3)) {
+      final_reason = rec.stop;
+      rec.stop = StopReason::Continue;
+      rec.decision = "next round: the final one, on the recording's last " + std::to_string(whole) +
+                     " whole periods (" + rsl::decision_text(final_reason, facts, o) + ")";
+      go_final = true;
+    }
     const bool stop = rec.stop != StopReason::Continue;
     result->rounds.push_back(std::move(rec));
     if (stop) break;
@@ -360,8 +396,14 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
       warped = true;
     }
     const double ended_at = std::fmod(round_time, loop_length) + loop_start;  // loop time at the end of the round
-    rsl::splice_loop(*cur, norm, rsl::splice_period(period, estimate.period, tune.estimate_anchor), fs, tune, &loop_start,
-                     &loop_length);
+    if (go_final) {
+      loop_start = last_start;
+      loop_length = std::min(D - loop_start, whole * period);
+      final_round = true;
+    } else {
+      rsl::splice_loop(*cur, norm, rsl::splice_period(period, estimate.period, tune.estimate_anchor), fs, tune,
+                       &loop_start, &loop_length);
+    }
     // Phases of the suggestions refer to the end of this round; the next round replays the loop
     // from its start, so advance them to the phase the signal has there. On a new signal (a
     // tempo-corrected copy), the cycle's phase at the new loop start is the tracked one (the
@@ -386,7 +428,16 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
   // ---- The kept round ---------------------------------------------------------------------------
   std::vector<double> fundamentals;
   for (const auto& pp : round_pattern) fundamentals.push_back(pp ? pp->fundamental() : 0.0);
-  const int chosen = rsl::choose_kept_round(result->rounds, fundamentals, w_estimate, tune);
+  // The final round is kept when it confirms the fundamental of the round before it (its loop
+  // is not the others', so their errors do not compare); else it takes no part in the choice.
+  int chosen = -1;
+  if (final_index > 0) {
+    const double f = fundamentals[static_cast<size_t>(final_index)];
+    const double before = fundamentals[static_cast<size_t>(final_index - 1)];
+    if (f > 0.0 && before > 0.0 && std::abs(f / before - 1.0) < tune.confirm_fundamental) chosen = final_index;
+    else fundamentals[static_cast<size_t>(final_index)] = 0.0;
+  }
+  if (chosen < 0) chosen = rsl::choose_kept_round(result->rounds, fundamentals, w_estimate, tune);
   const std::shared_ptr<const Pattern> kept = round_pattern[static_cast<size_t>(chosen)];
   result->best_round = chosen;
   result->periodicity = round_periodicity[static_cast<size_t>(chosen)];

@@ -418,4 +418,44 @@ TEST(LearnRsl, EveryRoundRecordsWhyAndTheLastOneStops) {
   EXPECT_EQ(prov.at("best_round"), result.best_round);
 }
 
+TEST(LearnRsl, TheFinalRoundLearnsTheRecordingsLastWholePeriods) {
+  // 3.6 periods whose first second is 30 % larger: a loop of whole periods with a clean seam
+  // avoids it, while the recording's cycle (the mean of its last three whole periods, from
+  // 0.6 s, which pcpg.metrics.waveform_error folds) holds 0.4 s of it. The final round replays
+  // those three periods and its pattern is their mean cycle.
+  const double T = 1.0, w = kTwoPi / T;
+  const auto f = [&](double t, int c) {
+    const double a = t < 1.0 ? 1.3 : 1.0;
+    return c == 0 ? a * std::sin(w * t) : 0.5 * a * std::sin(w * t + 0.7);
+  };
+  const Signal s = make(3.6 * T + 1e-9, 50.0, 2, f);
+  const double D = s.view().duration();
+  pcpg::RslOptions o;
+  pcpg::RslResult result;
+  std::string message;
+  ASSERT_EQ(pcpg::learn_rsl(s.view(), {"a", "b"}, o, &result, {}, &message), pcpg::Result::Ok) << message;
+  ASSERT_GE(result.rounds.size(), 2u);
+  const pcpg::RslRound& last = result.rounds.back();
+  EXPECT_NE(last.decision.find("final round on the recording's last 3 whole periods"), std::string::npos) << last.decision;
+  EXPECT_EQ(result.best_round, last.index);
+  const double period = kTwoPi / result.pattern->fundamental();
+  EXPECT_NEAR(period / T, 1.0, 0.01);
+  EXPECT_NEAR(last.loop_length, 3.0 * period, 1e-9);
+  EXPECT_NEAR(last.loop_start, D - 3.0 * period, 1e-9);
+  // The first harmonic of that mean cycle, against the learned one (channel a).
+  const int bins = 400;
+  std::complex<double> z = 0.0;
+  for (int m = 0; m < 3; ++m)
+    for (int b = 0; b < bins; ++b) {
+      const double t = D - 3.0 * period + (m + (b + 0.5) / bins) * period;
+      z += f(t, 0) * std::polar(1.0, -kTwoPi * (b + 0.5) / bins);
+    }
+  const double folded = 2.0 * std::abs(z) / (3.0 * bins);
+  ASSERT_GT(folded, 1.03);  // the larger first second shows in the cycle
+  double learned = 0.0;
+  for (const pcpg::Component& k : result.pattern->channel(0).components)
+    if (k.harmonic == 1) learned = k.amplitude;
+  EXPECT_NEAR(learned, folded, 0.01);
+}
+
 }  // namespace

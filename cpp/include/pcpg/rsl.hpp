@@ -17,7 +17,9 @@
 // residual's own amplitude and phase. Once w_f is known the demonstration is replayed over a
 // window of a whole number of periods, placed where the seam is smallest. The loop stops when the
 // error is under tolerance with a stable fundamental and nothing left to add, or when the round
-// or oscillator budget is spent; the best round's pattern is returned.
+// or oscillator budget is spent; then a final round replays the recording's last whole periods
+// (RslTuning::final_round). The best round's pattern is returned: the final round's when it
+// confirms the fundamental.
 #pragma once
 
 #include <Eigen/Core>
@@ -112,6 +114,12 @@ struct RslTuning {
   double confirm_fundamental = 0.005;
   /// ... and its error is lower by this factor (a tie goes to the later round).
   double kept_round_margin = 1.02;
+  // ---- The final round ------------------------------------------------------------------
+  /// Once the rounds stop, one more round replays the recording's last whole periods (the
+  /// cycle pcpg.metrics.waveform_error folds) rather than the window the seam chose, warm
+  /// started from the last round; it is kept when it confirms the fundamental
+  /// (confirm_fundamental).
+  bool final_round = true;
   // ---- Splicing the loop ----------------------------------------------------------------
   /// Loop lengths within this (relative) of n periods are tried ...
   double splice_range = 0.03;
