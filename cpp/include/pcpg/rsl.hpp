@@ -17,7 +17,9 @@
 // residual's own amplitude and phase. Once w_f is known the demonstration is replayed over a
 // window of a whole number of periods, placed where the seam is smallest. The loop stops when the
 // error is under tolerance with a stable fundamental and nothing left to add, or when the round
-// or oscillator budget is spent; the best round's pattern is returned.
+// or oscillator budget is spent; then a final round replays the recording's last whole periods
+// (RslTuning::final_round). The best round's pattern is returned: the final round's when it
+// confirms the fundamental.
 #pragma once
 
 #include <Eigen/Core>
@@ -112,6 +114,12 @@ struct RslTuning {
   double confirm_fundamental = 0.005;
   /// ... and its error is lower by this factor (a tie goes to the later round).
   double kept_round_margin = 1.02;
+  // ---- The final round ------------------------------------------------------------------
+  /// Once the rounds stop, one more round replays the recording's last whole periods (the
+  /// cycle pcpg.metrics.waveform_error folds) rather than the window the seam chose, warm
+  /// started from the last round; it is kept when it confirms the fundamental
+  /// (confirm_fundamental).
+  bool final_round = true;
   // ---- Splicing the loop ----------------------------------------------------------------
   /// Loop lengths within this (relative) of n periods are tried ...
   double splice_range = 0.03;
@@ -119,6 +127,16 @@ struct RslTuning {
   double splice_prior_scale = 0.01;
   /// The seam is judged over this many periods after both ends.
   double splice_seam_periods = 0.25;
+  /// A recording in which one period is at least this share loops the most whole periods that
+  /// fit (the seam then judged over what is left, down to two grid points); a longer one the
+  /// periods that fit with the whole splice_range added.
+  double splice_short_share = 0.1;
+  /// The loop holds the most whole periods that fit in the recording, or one fewer when its
+  /// seam is better by more than (most / fewer) to this power: the loop is what the oscillators
+  /// learn, and a period left out of a 3-4 period recording is a quarter or a third of it (at
+  /// power 2 the seam chose two of 3.1 periods on a Kinect take, waveform error 1.10 over the
+  /// whole recording against 0.44 with three).
+  double splice_coverage_power = 4.0;
   /// The loop of the next round is spliced at the recording's own period (the estimate, or its
   /// multiple or fraction) when the round's period is within this (relative) of it; see
   /// rsl::splice_period.
