@@ -360,20 +360,17 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
     // recording, frequencies warm-started at the kept fundamental, and its pattern is the mean
     // cycle of all of them. Not after a tempo-corrected copy (its time line is not the
     // recording's) or when the loop already is that window.
-    const int whole = static_cast<int>(std::floor(D / period + 1e-9));
-    const double last_start = std::max(0.0, D - whole * period);
+    const rsl::FinalLoop last = rsl::plan_final_round(D, period, loop_start, loop_length, warped || facts.switch_signal);
     bool go_final = false;
     if (final_round) {
       rec.stop = final_reason;
       rec.decision = rsl::decision_text(final_reason, facts, o) + "; final round on the recording's last " +
-                     std::to_string(whole) + " whole periods";
+                     std::to_string(last.whole) + " whole periods";
       final_index = round;
-    } else if (tune.final_round && rec.stop != StopReason::Continue && !warped && !facts.switch_signal &&
-               whole >= 2 && (std::abs(loop_start - last_start) > period / 64.0 ||
-                              std::abs(loop_length / (whole * period) - 1.0) > 1e-3)) {
+    } else if (tune.final_round && rec.stop != StopReason::Continue && last.run) {
       final_reason = rec.stop;
       rec.stop = StopReason::Continue;
-      rec.decision = "next round: the final one, on the recording's last " + std::to_string(whole) +
+      rec.decision = "next round: the final one, on the recording's last " + std::to_string(last.whole) +
                      " whole periods (" + rsl::decision_text(final_reason, facts, o) + ")";
       go_final = true;
     }
@@ -397,8 +394,8 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
     }
     const double ended_at = std::fmod(round_time, loop_length) + loop_start;  // loop time at the end of the round
     if (go_final) {
-      loop_start = last_start;
-      loop_length = std::min(D - loop_start, whole * period);
+      loop_start = last.start;
+      loop_length = last.length;
       final_round = true;
     } else {
       rsl::splice_loop(*cur, norm, rsl::splice_period(period, estimate.period, tune.estimate_anchor), fs, tune,
@@ -430,13 +427,8 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
   for (const auto& pp : round_pattern) fundamentals.push_back(pp ? pp->fundamental() : 0.0);
   // The final round is kept when it confirms the fundamental of the round before it (its loop
   // is not the others', so their errors do not compare); else it takes no part in the choice.
-  int chosen = -1;
-  if (final_index > 0) {
-    const double f = fundamentals[static_cast<size_t>(final_index)];
-    const double before = fundamentals[static_cast<size_t>(final_index - 1)];
-    if (f > 0.0 && before > 0.0 && std::abs(f / before - 1.0) < tune.confirm_fundamental) chosen = final_index;
-    else fundamentals[static_cast<size_t>(final_index)] = 0.0;
-  }
+  int chosen = rsl::keep_final_round(fundamentals, final_index, tune);
+  if (chosen < 0 && final_index >= 0) fundamentals[static_cast<size_t>(final_index)] = 0.0;
   if (chosen < 0) chosen = rsl::choose_kept_round(result->rounds, fundamentals, w_estimate, tune);
   const std::shared_ptr<const Pattern> kept = round_pattern[static_cast<size_t>(chosen)];
   result->best_round = chosen;

@@ -749,6 +749,24 @@ std::string decision_text(StopReason reason, const RoundFacts& f, const RslOptio
   return why.str();
 }
 
+FinalLoop plan_final_round(double duration, double period, double loop_start, double loop_length, bool warped) {
+  FinalLoop f;
+  if (!(period > 0.0) || !(duration > 0.0)) return f;
+  f.whole = static_cast<int>(std::floor(duration / period + 1e-9));
+  f.start = std::max(0.0, duration - f.whole * period);
+  f.length = std::min(duration - f.start, f.whole * period);
+  f.run = !warped && f.whole >= 2 &&
+          (std::abs(loop_start - f.start) > period / 64.0 || std::abs(loop_length / (f.whole * period) - 1.0) > 1e-3);
+  return f;
+}
+
+int keep_final_round(const std::vector<double>& fundamentals, int final_index, const RslTuning& t) {
+  if (final_index <= 0 || final_index >= static_cast<int>(fundamentals.size())) return -1;
+  const double f = fundamentals[static_cast<size_t>(final_index)];
+  const double before = fundamentals[static_cast<size_t>(final_index - 1)];
+  return f > 0.0 && before > 0.0 && std::abs(f / before - 1.0) < t.confirm_fundamental ? final_index : -1;
+}
+
 int choose_kept_round(const std::vector<RslRound>& rounds, const std::vector<double>& fundamentals,
                       double estimate, const RslTuning& t) {
   const int n = static_cast<int>(fundamentals.size());

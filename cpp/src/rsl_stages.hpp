@@ -233,4 +233,21 @@ std::string decision_text(StopReason reason, const RoundFacts& f, const RslOptio
 int choose_kept_round(const std::vector<RslRound>& rounds, const std::vector<double>& fundamentals,
                       double estimate, const RslTuning& t);
 
+// ---- The final round (RslTuning::final_round) ---------------------------------------------
+struct FinalLoop {
+  bool run = false;    ///< whether a final round is to be learned
+  int whole = 0;       ///< whole periods of the recording
+  double start = 0.0;  ///< s from the first sample: the last `whole` periods
+  double length = 0.0;
+};
+/// The loop of the final round: the last whole periods of a recording of `duration` s at
+/// `period`. Not run (run = false) when fewer than two whole periods fit, after a
+/// tempo-corrected copy (`warped`: its time line is not the recording's), or when the loop the
+/// rounds learned (loop_start, loop_length) already is that window.
+FinalLoop plan_final_round(double duration, double period, double loop_start, double loop_length, bool warped);
+/// The final round is kept when its fundamental is within confirm_fundamental of the round's
+/// before it (its loop is not the others', so their errors do not compare): returns
+/// final_index then, else -1 (and the final round takes no part in choose_kept_round).
+int keep_final_round(const std::vector<double>& fundamentals, int final_index, const RslTuning& t);
+
 }  // namespace pcpg::rsl

@@ -198,7 +198,8 @@ class RslOptions(_Oscillators):
                                   "period estimate, up to the harmonic ceiling); 1 to 64", "int", "N")
     max_oscillators: int = _option(_RSL.max_oscillators, "oscillators per channel at most; 1 to 64", "int", "N")
     max_rounds: int = _option(_RSL.max_rounds, "budget of repeated-suggestion rounds (each learns for about "
-                                               "round_periods periods); 1 to 100", "int", "N")
+                                               "round_periods periods); 1 to 100; once they stop, one final "
+                                               "round learns the recording's last whole periods", "int", "N")
     tolerance: float = _option(_RSL.tolerance, "waveform error (RMS over standard deviation) under which the "
                                                "rounds may stop", "float", "X")
     round_periods: float = _option(_RSL.round_periods, "length of each round after the first, in estimated periods",

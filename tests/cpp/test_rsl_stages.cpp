@@ -393,6 +393,27 @@ TEST(ChooseKeptRound, LowestConfirmedErrorAndTheLaterOnATie) {
 
 // ---- The whole loop's record --------------------------------------------------------------------
 
+TEST(PlanFinalRound, TheLastWholePeriodsUnlessTheLoopAlreadyIsThem) {
+  // 10.3 s at a 1 s period: the last 10 whole periods start at 0.3 s
+  rsl::FinalLoop f = rsl::plan_final_round(10.3, 1.0, 0.0, 8.0, false);
+  EXPECT_TRUE(f.run);
+  EXPECT_EQ(f.whole, 10);
+  EXPECT_NEAR(f.start, 0.3, 1e-12);
+  EXPECT_NEAR(f.length, 10.0, 1e-12);
+  EXPECT_FALSE(rsl::plan_final_round(10.3, 1.0, 0.3, 10.0, false).run);   // the loop is that window
+  EXPECT_FALSE(rsl::plan_final_round(10.3, 1.0, 0.0, 8.0, true).run);     // a tempo-corrected copy
+  EXPECT_FALSE(rsl::plan_final_round(1.9, 1.0, 0.0, 1.0, false).run);     // one whole period only
+  EXPECT_FALSE(rsl::plan_final_round(10.3, 0.0, 0.0, 8.0, false).run);    // no period
+}
+
+TEST(KeepFinalRound, KeptOnlyWhenItConfirmsTheFundamental) {
+  const pcpg::RslTuning t;
+  EXPECT_EQ(rsl::keep_final_round({6.0, 6.3, 6.3 * (1 + 0.5 * t.confirm_fundamental)}, 2, t), 2);
+  EXPECT_EQ(rsl::keep_final_round({6.0, 6.3, 6.3 * (1 + 2.0 * t.confirm_fundamental)}, 2, t), -1);
+  EXPECT_EQ(rsl::keep_final_round({6.0, 0.0, 6.3}, 2, t), -1);  // the round before found none
+  EXPECT_EQ(rsl::keep_final_round({6.0, 6.3}, -1, t), -1);     // no final round
+}
+
 TEST(LearnRsl, EveryRoundRecordsWhyAndTheLastOneStops) {
   const double w = kTwoPi * 0.9;
   const Signal s = make(12.0, 60.0, 2, [&](double t, int c) {
