@@ -108,7 +108,8 @@ def test_rsl_waveform_error_against_fourier_at_rsls_period(evaluation):
     the waveform error folds the recording's last whole periods: 11 of 24 met the target
     (a02_s08_e01 0.76 against 0.18, looping two of its 4.06 periods; wave-both-hands_001 0.079
     against 0.035, eight of 10.3). The loop of the most whole periods on short recordings, and
-    the final round on the last whole periods, give 24 of 24 (the worst 0.94x, a16_s08_e03)."""
+    the final round on the last whole periods, give 25 of 25 (a02_s08_e02 learned too since its
+    hidden shoulder is placed; the worst 0.94x, a16_s08_e03)."""
     _, rows, summary = evaluation
     ratio = {}
     for r in rows:
@@ -116,7 +117,7 @@ def test_rsl_waveform_error_against_fourier_at_rsls_period(evaluation):
         if r["trustworthy"] and e.get("within"):
             assert e.get("waveform_error") is not None and e.get("fourier_at_rsl_period"), r["recording"]
             ratio[r["recording"]] = e["waveform_error"] / e["fourier_at_rsl_period"]
-    assert len(ratio) >= 24
+    assert len(ratio) >= 25
     over = {name: round(q, 3) for name, q in ratio.items() if q > 1.1}
     assert not over, over
     assert summary["methods"]["rsl"]["within_1_1x_fourier"] == summary["methods"]["rsl"]["learned_within"]
