@@ -245,3 +245,12 @@ def test_learn_takes_a_demonstration_with_its_names_and_source():
         pcpg.learn(demo, demo.angles)
     with pytest.raises(pcpg.LearningError, match="signals are missing"):
         pcpg.learn(demo.time)
+
+
+def test_an_option_passed_as_a_keyword_says_where_it_goes():
+    t, x = _three_harmonics()
+    with pytest.raises(TypeError, match=r"max_rounds is an option of method 'rsl'; pass it as "
+                                        r"options=\{'max_rounds': \.\.\.\} or options=pcpg.RslOptions"):
+        pcpg.learn(t, x, max_rounds=2)
+    with pytest.raises(TypeError, match="unexpected keyword argument 'bogus'"):
+        pcpg.learn(t, x, bogus=2)

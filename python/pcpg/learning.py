@@ -36,7 +36,7 @@ from ._version import __version__
 from .baselines import learn_afs, learn_fourier
 from .errors import LearningError, NoRhythmError
 from .learned import LearnHistory, LearnResult
-from .options import (DEFAULT_BAND_HZ, INTEGRATORS, AUTO_RK4_ABOVE, PoolOptions, RslOptions, check_dt,
+from .options import (AUTO_RK4_ABOVE, DEFAULT_BAND_HZ, INTEGRATORS, OPTIONS, PoolOptions, RslOptions, check_dt,
                       resolve_integrator, resolve_options)
 from .pattern import Pattern
 
@@ -125,6 +125,7 @@ def learn(
     options: Any = None,
     progress: Callable[[dict], object] | None = None,
     source: dict | None = None,
+    **misplaced,
 ) -> LearnResult:
     """Learn a periodic pattern from a demonstration or from sampled signals.
 
@@ -155,7 +156,16 @@ def learn(
     LearnResult
     """
     from .demonstration import Demonstration
+    from .options import owners
 
+    if misplaced:  # an option passed as a keyword: say where it goes (TypeError, as Python would)
+        name = next(iter(misplaced))
+        where = owners(name)
+        if not where:
+            raise TypeError(f"learn() got an unexpected keyword argument {name!r}")
+        classes = " or ".join(f"options=pcpg.{OPTIONS[m].__name__}({name}=...)" for m in where)
+        raise TypeError(f"learn(): {name} is an option of method {' and '.join(repr(m) for m in where)}; pass it as "
+                        f"options={{{name!r}: ...}} or {classes}")
     if isinstance(data, Demonstration):
         if signals is not None or names is not None:
             raise LearningError("learn(demonstration) takes no signals or names: they are the demonstration's")
