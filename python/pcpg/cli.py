@@ -357,11 +357,10 @@ def learning_options(args):
     from .errors import LearningError
     from .options import resolve_options
 
-    given = {name: getattr(args, f"learn_{name}") for name in _learning_fields()
-             if getattr(args, f"learn_{name}", None) is not None}
+    fields = _learning_fields()
+    given = {name: getattr(args, f"learn_{name}") for name in fields if getattr(args, f"learn_{name}", None) is not None}
     if str(given.get("reference_channel", "")).isdigit():  # an index rather than a joint name
         given["reference_channel"] = int(given["reference_channel"])
-    fields = _learning_fields()
     for name in given:
         if args.method not in fields[name][1]:
             owners = " or ".join(f"--method {m}" for m in fields[name][1])

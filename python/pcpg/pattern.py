@@ -395,7 +395,8 @@ class PatternGenerator:
             if scale.ndim == 0:
                 self._core.set_amplitude_scale(float(scale))
             else:
-                self._per_channel(scale, self._core.set_channel_amplitude_scale, "amplitude scale")
+                self._per_channel(scale, self._core.set_channel_amplitude_scale, "amplitude scale",
+                                  0.0, _core.PatternGenerator.MAX_AMPLITUDE_SCALE)
         except (ValueError, RuntimeError) as exc:
             raise OptionError(str(exc)) from None
 
@@ -403,24 +404,21 @@ class PatternGenerator:
         """Target offset added to the pattern's, scalar or shape (C,), channel units."""
         offset = np.broadcast_to(np.asarray(offset, dtype=float), (self.pattern.n_channels,))
         try:
-            self._per_channel(offset, self._core.set_offset, "offset")
+            limit = _core.PatternGenerator.MAX_OFFSET
+            self._per_channel(offset, self._core.set_offset, "offset", -limit, limit)
         except (ValueError, RuntimeError) as exc:
             raise OptionError(str(exc)) from None
 
-    def _per_channel(self, values: np.ndarray, setter, what: str) -> None:
+    def _per_channel(self, values: np.ndarray, setter, what: str, low: float, high: float) -> None:
+        """Set one value per channel, all or nothing: the core checks one channel at a time, so
+        every value is checked first against the core's bounds [low, high]."""
         if values.shape != (self.pattern.n_channels,):
             raise ValueError(f"{what} needs shape ({self.pattern.n_channels},), got {values.shape}")
-        # all or nothing: the core checks one channel at a time, so every value is checked first
-        # against the core's own bounds
-        if what == "offset":
-            bad = ~(np.isfinite(values) & (np.abs(values) <= _core.PatternGenerator.MAX_OFFSET))
-        else:
-            bad = ~(np.isfinite(values) & (values >= 0) & (values <= _core.PatternGenerator.MAX_AMPLITUDE_SCALE))
+        bad = ~(np.isfinite(values) & (values >= low) & (values <= high))
         if bad.any():
             c = int(np.flatnonzero(bad)[0])
-            limit = _core.PatternGenerator.MAX_OFFSET if what == "offset" else _core.PatternGenerator.MAX_AMPLITUDE_SCALE
             raise ValueError(f"{what} of channel {self.pattern.channel_names[c]!r} is {float(values[c]):g}: it must be "
-                             f"finite and {'|x| <= ' if what == 'offset' else 'in 0 .. '}{limit:.0e}; nothing changed")
+                             f"finite and in {low:g} .. {high:g}; nothing changed")
         for c, v in enumerate(values):
             setter(c, float(v))
 
