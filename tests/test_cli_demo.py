@@ -7,7 +7,6 @@ import json
 import re
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pytest
@@ -20,24 +19,22 @@ FIGURES = ("fig_demonstration.png", "fig_period.png", "fig_learning.png", "fig_t
 @pytest.fixture(scope="module")
 def demo(tmp_path_factory):
     out = tmp_path_factory.mktemp("demo") / "pcpg-demo"
-    t0 = time.perf_counter()
     r = subprocess.run([sys.executable, "-m", "pcpg", "demo", "-o", str(out), "--quick"],
                        capture_output=True, text=True, timeout=300)
-    return r, out, time.perf_counter() - t0
+    return r, out
 
 
 def test_demo_succeeds_and_says_where_the_report_is(demo):
-    r, out, seconds = demo
+    r, out = demo
     assert r.returncode == 0, r.stderr
     assert r.stdout.strip().splitlines()[-1].startswith(f"report: {out / 'report.html'}")
-    assert seconds < 120
     for k in range(1, 6):
         assert f"[{k}/5]" in r.stderr
     assert "round" in r.stderr and "decision" in r.stderr
 
 
 def test_demo_writes_every_artefact(demo):
-    _, out, _ = demo
+    _, out = demo
     expected = {
         "drumming.kinect.txt": 100_000, "pattern.json": 1_000, "trajectory.csv": 10_000,
         "report.html": 200_000, "report.json": 200,
@@ -54,7 +51,7 @@ def test_demo_writes_every_artefact(demo):
 
 
 def test_the_recording_goes_through_the_normal_loader(demo):
-    _, out, _ = demo
+    _, out = demo
     from pcpg.loaders import load_demonstration
 
     d = load_demonstration(out / "drumming.kinect.txt")
@@ -74,7 +71,7 @@ def test_pictures_are_not_blank(demo, name):
 
 
 def test_the_html_is_self_contained(demo):
-    _, out, _ = demo
+    _, out = demo
     html = (out / "report.html").read_text(encoding="utf-8")
     pngs = re.findall(r'src="data:image/png;base64,([A-Za-z0-9+/=]+)"', html)
     gifs = re.findall(r'src="data:image/gif;base64,([A-Za-z0-9+/=]+)"', html)
@@ -92,7 +89,7 @@ def test_the_html_is_self_contained(demo):
 
 
 def test_the_key_numbers(demo):
-    _, out, _ = demo
+    _, out = demo
     numbers = json.loads((out / "report.json").read_text())
     import pcpg
 

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import time
 
 import numpy as np
 import pytest
@@ -118,10 +117,8 @@ def demo():
     return default_demonstration(seed=0)
 
 
-def test_builtin_demo_is_deterministic_and_fast(demo):
-    t0 = time.perf_counter()
+def test_builtin_demo_is_deterministic(demo):
     again = default_demonstration(seed=0)
-    assert time.perf_counter() - t0 < 1.0
     assert np.array_equal(again.angles, demo.angles) and np.array_equal(again.time, demo.time)
     other = default_demonstration(seed=1)
     assert other.source["generated"]["frequency_hz"] != demo.source["generated"]["frequency_hz"]

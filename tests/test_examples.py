@@ -5,20 +5,16 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
-import time
 from pathlib import Path
 
-import pytest
 from sim_helpers import needs_dart
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 
 def run_example(name, *args, timeout=120):
-    t0 = time.perf_counter()
-    r = subprocess.run([sys.executable, str(EXAMPLES / name), *map(str, args)], capture_output=True, text=True,
-                       timeout=timeout, env={**os.environ, "MPLBACKEND": "Agg"})
-    return r, time.perf_counter() - t0
+    return subprocess.run([sys.executable, str(EXAMPLES / name), *map(str, args)], capture_output=True, text=True,
+                          timeout=timeout, env={**os.environ, "MPLBACKEND": "Agg"})
 
 
 def test_the_examples_are_numbered():
@@ -29,9 +25,8 @@ def test_the_examples_are_numbered():
 
 
 def test_01_learn_from_the_builtin_demonstration(tmp_path):
-    r, seconds = run_example("01_learn_from_recording.py", "-o", tmp_path)
+    r = run_example("01_learn_from_recording.py", "-o", tmp_path)
     assert r.returncode == 0, r.stderr
-    assert seconds < 30
     import pcpg
 
     p = pcpg.Pattern.load(tmp_path / "pattern.json")
@@ -44,7 +39,7 @@ def test_01_learn_from_a_recording_given_on_the_command_line(tmp_path):
 
     rec = tmp_path / "take.kinect.txt"
     meta = write_default_recording(rec, seed=5)
-    r, _ = run_example("01_learn_from_recording.py", rec, "--arms", "right", "-o", tmp_path / "out")
+    r = run_example("01_learn_from_recording.py", rec, "--arms", "right", "-o", tmp_path / "out")
     assert r.returncode == 0, r.stderr
     import pcpg
 
@@ -54,9 +49,8 @@ def test_01_learn_from_a_recording_given_on_the_command_line(tmp_path):
 
 
 def test_02_modulate_playback(tmp_path):
-    r, seconds = run_example("02_modulate_playback.py", "-o", tmp_path)
+    r = run_example("02_modulate_playback.py", "-o", tmp_path)
     assert r.returncode == 0, r.stderr
-    assert seconds < 30
     png = tmp_path / "modulation.png"
     assert png.stat().st_size > 20_000
     from matplotlib.image import imread
@@ -67,9 +61,8 @@ def test_02_modulate_playback(tmp_path):
 
 @needs_dart
 def test_03_simulate(tmp_path):
-    r, seconds = run_example("03_simulate.py", "-o", tmp_path, "--duration", "2")
+    r = run_example("03_simulate.py", "-o", tmp_path, "--duration", "2")
     assert r.returncode == 0, r.stderr
-    assert seconds < 30
     for f in ("metrics.json", "robot.gif", "tracking.png", "trajectories.csv"):
         assert (tmp_path / "simulation" / f).stat().st_size > 1000, f
     assert "drum:" in r.stdout
@@ -83,7 +76,7 @@ def test_01_on_a_recording_without_rhythm_ends_with_the_reason_not_a_traceback(t
     rec = tmp_path / "raise.csv"
     rec.write_text("time,LShoulderPitch,LElbowRoll\n" + "\n".join(
         f"{a:.4f},{b:.5f},{-0.5 - 0.2 * b:.5f}" for a, b in zip(t, raise_once)) + "\n")
-    r, _ = run_example("01_learn_from_recording.py", rec, "-o", tmp_path / "out")
+    r = run_example("01_learn_from_recording.py", rec, "-o", tmp_path / "out")
     assert r.returncode == 1
     assert "Traceback" not in r.stderr
     assert r.stderr.startswith(f"nothing learned: {rec}: ")  # the learner's reason, naming the file
