@@ -8,7 +8,9 @@ kept, and the wall time; then counts per class of recording and the targets:
 - rsl learns every recording with a trustworthy reference (acf_peak >= 0.45 and >= 2 periods)
   within 5 % of that period;
 - on each, rsl's waveform error is at most 1.1x that of the Fourier fit at rsl's own period;
-- every recording without a usable rhythm is refused with a reason that is true;
+- every recording without a usable rhythm is refused with a reason that is true (one learned at
+  the period its reference measured, though too weakly for the reference to trust it, is counted
+  apart: ``learned_unusable_at_reference``);
 - rsl's count is at least fourier's and afs's.
 
 A refusal's reason is true when it says "too short" of a recording that holds fewer than two
@@ -107,6 +109,8 @@ def summarise(rows, methods=METHODS) -> dict:
             refused_of_trustworthy=int(sum(not x["learned"] for x in e)),
             refused_truly=int(sum((not x["learned"]) and x["reason_true"] for x in f)),
             learned_unusable=int(sum(x["learned"] for x in f)),
+            # of those, learned at the period the reference measured, too weakly for it to trust
+            learned_unusable_at_reference=int(sum(bool(x.get("within")) for x in f)),
             median_period_error=float(np.median([x["period_error"] for x in e if x["learned"]])) if any(
                 x["learned"] for x in e) else None,
             median_waveform_error=float(np.median([x["waveform_error"] for x in e if x.get("within")])) if any(

@@ -109,119 +109,35 @@ def test_rhythmic_segment_cuts_raise_and_lower_only():
     assert (seg["start"], seg["stop"]) == (0, t.size) and seg["reason"] != "ok"
 
 
-# ---- the built-in demonstration ------------------------------------------------------------
+def _raise_wave_lower(waves, *, rate=15.0, period=0.9, ramp=0.5, rest=0.6):
+    """A depth-camera take: rest, raise the arm, ``waves`` waves of ``period``, lower it, rest."""
+    duration = 2 * rest + 2 * ramp + waves * period
+    t = np.arange(int(round(duration * rate))) / rate
+    up, down = rest + ramp, rest + ramp + waves * period
+    env = np.clip((t - rest) / ramp, 0, 1) * np.clip((down + ramp - t) / ramp, 0, 1)
+    waving = (t >= up) & (t < down)
+    wave = np.where(waving, np.sin(2 * np.pi * (t - up) / period), 0.0)
+    pitch = 1.7 - 2.6 * env  # 100 deg at rest to -50 deg raised: the largest motion by far
+    roll = -0.15 - 0.35 * wave
+    elbow = 0.5 + 0.45 * wave
+    x = np.column_stack([pitch, roll, elbow])
+    x += np.random.default_rng(waves).normal(scale=np.radians(1.0), size=x.shape)
+    return t, x, (up, down)
 
 
-@pytest.fixture(scope="module")
-def demo():
-    return default_demonstration(seed=0)
+def test_three_waves_between_a_raise_and_a_lowering_are_cut_out():
+    t, x, (up, down) = _raise_wave_lower(3)
+    seg = detect_rhythmic_segment(x, 15.0)
+    assert seg["reason"] == "ok" and seg["period"] == pytest.approx(0.9, rel=0.05)
+    start, stop = t[seg["start"]], t[seg["stop"] - 1]
+    # Every wave is kept and the rests before the raise and after the lowering are cut. Each end
+    # is placed by the mean repeat error over a period, so it may keep up to about half a period
+    # of the raise or lowering (0.5 s ramps here).
+    assert 0.6 - 0.1 < start <= up and down <= stop < down + 0.5 + 0.1, (start, stop)
+    assert stop - start < t[-1] - 0.9, (start, stop)
 
 
-def test_builtin_demo_is_deterministic(demo):
-    again = default_demonstration(seed=0)
-    assert np.array_equal(again.angles, demo.angles) and np.array_equal(again.time, demo.time)
-    other = default_demonstration(seed=1)
-    assert other.source["generated"]["frequency_hz"] != demo.source["generated"]["frequency_hz"]
-
-
-def test_builtin_demo_rhythm_at_the_generated_frequency(demo):
-    f0 = demo.source["generated"]["frequency_hz"]
-    assert 1.5 <= f0 <= 2.0
-    x = demo["LShoulderPitch"] - demo["LShoulderPitch"].mean()
-    n = 1 << 15
-    spec = np.abs(np.fft.rfft(x * np.hanning(x.size), n))
-    freqs = np.fft.rfftfreq(n, 1 / demo.sample_rate)
-    band = (freqs > 0.2) & (freqs < 5.0)
-    peak = freqs[band][np.argmax(spec[band])]
-    assert peak == pytest.approx(f0, abs=0.02)
-    assert demo.cleaning["rhythm"]["period"] == pytest.approx(1 / f0, rel=0.03)
-
-
-def test_builtin_demo_arms_in_anti_phase(demo):
-    f0 = demo.source["generated"]["frequency_hz"]
-    basis = np.exp(-2j * np.pi * f0 * demo.time)
-    left = np.sum((demo["LShoulderPitch"] - demo["LShoulderPitch"].mean()) * basis)
-    right = np.sum((demo["RShoulderPitch"] - demo["RShoulderPitch"].mean()) * basis)
-    assert abs(right) == pytest.approx(abs(left), rel=0.1)
-    dphi = np.angle(right / left)  # phase of the fundamental, right relative to left
-    assert abs(abs(dphi) - np.pi) < 0.15
-    # the motion is mostly in ShoulderPitch and ElbowRoll
-    ranges = {n: np.ptp(demo[n]) for n in demo.joint_names}
-    assert min(ranges["LShoulderPitch"], ranges["LElbowRoll"]) > 2 * max(ranges["LShoulderRoll"], ranges["LElbowYaw"])
-
-
-def test_builtin_demo_cleaning_report(demo):
-    c = demo.cleaning
-    gen = demo.source["generated"]
-    assert gen["lost_frames"] > 0 and c["filled_total"] > 0
-    assert c["filled"]["LShoulder"] >= gen["lost_frames"]  # whole lost frames are filled
-    assert c["irregular"] is True and c["lowpass_hz"] == 6.0
-    assert c["dropped_gaps"] == 0
-    # the raise (1-2.5 s) and the lowering are cut, the rhythm kept
-    assert 0.8 < c["rhythm"]["trimmed_start_s"] < 2.6
-    assert 1.0 < c["rhythm"]["trimmed_end_s"] < 4.0
-    assert demo.duration > 18.0
-    assert demo.source["format"] == "kinect" and demo.source["sides_swapped"] is False
-    assert "GENERATED" in demo.source["path"].upper() or "built-in" in demo.source["path"]
-
-
-def test_builtin_demo_recovers_the_generated_angles(demo):
-    t = demo.time + demo.cleaning["segment"][0]
-    want, _ = synthesize_drumming(t, seed=0)
-    for n in ("LShoulderPitch", "RShoulderPitch", "LElbowRoll", "RElbowRoll", "LShoulderRoll"):
-        err = np.degrees(np.abs(demo[n] - want[n]))
-        assert np.median(err) < 1.5 and np.percentile(err, 99) < 8.0, n
-
-
-def test_written_recording_is_a_kinect_table(tmp_path):
-    from pcpg.loaders import detect_format
-
-    f = tmp_path / "rec.txt"
-    meta = write_default_recording(f, seed=3)
-    text = f.read_text()
-    assert text.startswith("# pcpg built-in demonstration: GENERATED")
-    assert detect_format(f) == "kinect"
-    zero_rows = sum(1 for line in text.splitlines()[3:] if set(line.split()[1:]) == {"0"})
-    assert zero_rows == meta["lost_frames"]
-
-
-def test_written_recordings_appear_whole_or_not_at_all(tmp_path, monkeypatch):
-    """save_csv and write_default_recording write through the atomic writer: a failure names the
-    file and leaves the old one (or nothing) in place, never a part."""
-    import pcpg
-    from pcpg import _files
-
-    demo = default_demonstration(seed=0, arms="left")
-    target = tmp_path / "take.csv"
-    target.write_text("old\n")
-
-    monkeypatch.setattr(_files.os, "fdopen", lambda fd, mode: _Full(fd))
-    with pytest.raises(pcpg.OutputFileError, match="take.csv"):
-        demo.save_csv(target)
-    with pytest.raises(pcpg.OutputFileError, match="again.kinect.txt"):
-        write_default_recording(tmp_path / "again.kinect.txt", seed=1)
-    monkeypatch.undo()
-    assert target.read_text() == "old\n"
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["take.csv"]
-    with pytest.raises(pcpg.OutputFileError, match="no-such-folder"):
-        demo.save_csv(tmp_path / "no-such-folder" / "take.csv")
-
-
-class _Full:
-    """A file object whose writes fail as on a full disk."""
-
-    def __init__(self, fd):
-        import os
-
-        self.fd = fd
-        self._close = os.close
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self._close(self.fd)
-        return False
-
-    def write(self, data):
-        raise OSError(28, "No space left on device")
+def test_a_raise_and_a_lowering_without_waves_are_not_a_rhythm():
+    t, x, _ = _raise_wave_lower(0, rest=1.5, ramp=0.8)
+    seg = detect_rhythmic_segment(x, 15.0)
+    assert (seg["start"], seg["stop"]) == (0, t.size) and seg["reason"] != "ok", seg

@@ -372,7 +372,7 @@ def detect_rhythmic_segment(
     threshold: float = 0.5,
     max_trim: float = 0.3,
     min_strength: float = 0.3,
-    min_cycles: float = 4.0,
+    min_cycles: float = 3.0,
     min_energy: float = 0.3,
     min_motion: float = np.radians(3.0),
 ) -> dict:
@@ -387,10 +387,13 @@ def detect_rhythmic_segment(
     :func:`pcpg.metrics.repeat_error`, the measure whose mean over a whole signal is the learner's
     periodicity). The kept segment starts at the first t whose mean e over the next period is
     below ``threshold`` (and where the motion variance over a period, before and after t, is at
-least ``min_energy`` of the middle half's: a still pose repeats itself too) and ends one period
-after the last such t; each end is cut by at most
-    ``max_trim`` of the recording. Nothing is cut when the rhythm is weak (autocorrelation below
-    ``min_strength``), shorter than ``min_cycles`` periods, or when no channel of the middle half
+    least ``min_energy`` of the middle half's: a still pose repeats itself too) and ends one period
+    after the last such t; each end is cut by at most ``max_trim`` of the recording. As the ends
+    are judged by a mean over a period, each may keep up to about half a period of the raise or
+    the lowering. Nothing is cut when the rhythm is weak (autocorrelation below
+    ``min_strength``), shorter than ``min_cycles`` periods (three: a depth-camera take often holds
+    three waves between a raise and a lowering; the learner needs two after the cut), or when no
+    channel of the middle half
     moves more than ``min_motion`` RMS (in the values' units; the loader passes joint angles in
     radians, and 3 degrees is about what a depth camera's noise gives a still arm): a still pose
     between a raise and a lower is no rhythm, however well it repeats.
