@@ -267,6 +267,16 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
     double wf = lowest < highest
                     ? rsl::find_fundamental(peaks, weight, lowest, highest, ceiling_guess, o.integer_tolerance, tune)
                     : 0.0;
+    // The period is the shortest one the demonstration repeats at (the final round keeps the
+    // settled fundamental).
+    int raised = 1;
+    if (wf > 0.0 && !final_round) {
+      raised = rsl::shorter_period_factor(*cur, norm, active, weight, wf, w_estimate, o.integer_tolerance, tune);
+      if (raised > 1) {
+        wf *= raised;
+        rsl::relabel_harmonics(peaks, raised);
+      }
+    }
     // The oscillators' reading at the end of the round is the local tempo there (a person's
     // tempo drifts within the loop); the loop's mean is the one the pattern wants, and the one
     // the next splice must start from, or each round's loop shortens or lengthens by the drift.
@@ -336,6 +346,7 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
     facts.round = round;
     facts.error = rec.error;
     facts.fundamental = wf;
+    facts.raised = raised;
     facts.stable = stable;
     facts.switch_signal = detail::propose_constant_tempo(taught, norm, active, weight, *frozen.pattern, wf,
                                                          rec_periodicity, warped, &rec.tempo_deviation, &next_times,

@@ -133,6 +133,29 @@ double find_fundamental(std::vector<std::vector<Peak>>& peaks, const Eigen::Vect
   return 0.0;
 }
 
+int shorter_period_factor(const SignalView& s, const Normalization& norm, const std::vector<int>& active,
+                          const Eigen::VectorXd& weight, double wf, double w_estimate, double tolerance,
+                          const RslTuning& t) {
+  if (!(wf > 0.0) || !(w_estimate > 0.0)) return 1;
+  const double ratio = w_estimate / wf;
+  const long k = std::lround(ratio);
+  if (k < 2 || k > t.subharmonic_factors ||
+      std::abs(ratio - static_cast<double>(k)) > std::min(t.max_integer_deviation, tolerance * static_cast<double>(k)))
+    return 1;
+  const double D = s.duration();
+  const double period = kTwoPi / wf;
+  const double at_period = detail::periodicity(s, norm, active, weight, wf);
+  const double n = std::max(1.0, (D - period) / period) * static_cast<double>(k);  // shorter periods compared
+  const double spread = std::max(0.0, 1.0 - at_period) / std::sqrt(n);
+  return detail::periodicity(s, norm, active, weight, k * wf) >= at_period - spread ? static_cast<int>(k) : 1;
+}
+
+void relabel_harmonics(std::vector<std::vector<Peak>>& peaks, int k) {
+  if (k <= 1) return;
+  for (auto& ch : peaks)
+    for (auto& p : ch) p.harmonic = p.harmonic % k == 0 ? p.harmonic / k : 0;
+}
+
 double round_waveform_error(const Pattern& pattern, const Normalization& norm, const std::vector<int>& active,
                             const Eigen::VectorXd& weight, const Eigen::MatrixXd& full, double loop_length,
                             double u_end, double period, int max_cycles, int bins, std::vector<double>* channel_error) {
@@ -734,6 +757,14 @@ std::string decision_text(StopReason reason, const RoundFacts& f, const RslOptio
     case StopReason::Continue: break;
   }
   why << "next round:";
+  if (f.raised > 1) {
+    static const char* const part[] = {"", "", "half", "a third of", "a quarter of", "a fifth of", "a sixth of"};
+    why << " the oscillators' " << fmt(f.fundamental / f.raised / kTwoPi) << " Hz taken " << f.raised
+        << " times faster (the demonstration repeats as well ";
+    if (f.raised < 7) why << part[f.raised];
+    else why << "1/" << f.raised << " of";
+    why << " that period later);";
+  }
   if (f.round == 0) why << " first estimate of the fundamental " << fmt(f.fundamental / kTwoPi) << " Hz;";
   else if (!f.stable) why << " fundamental moved to " << fmt(f.fundamental / kTwoPi) << " Hz;";
   if (f.error > o.tolerance) why << " error " << fmt(f.error, 3) << " above tolerance;";

@@ -93,6 +93,57 @@ TEST(SnapToLoop, AFundamentalNearNPeriodsOfTheLoopIsExactlyN) {
   EXPECT_EQ(rsl::snap_to_loop(0.0, L, 0.2), 0.0);
 }
 
+// ---- shorter_period_factor, relabel_harmonics ---------------------------------------------
+
+TEST(ShorterPeriodFactor, ANoisyRhythmLearnedAtAThirdIsTakenAtItsEstimate) {
+  // A 0.55 s wave under noise: oscillators that settled at a third of it (drift and noise read
+  // as its "first and second harmonics") are taken three times faster, as the estimate says.
+  const double T = 0.55, w = kTwoPi / T;
+  std::mt19937 rng(3);
+  std::normal_distribution<double> noise(0.0, 0.4);
+  const Signal s = make(6.0, 30.0, 2, [&](double t, int c) { return std::sin(w * t + c) + noise(rng); });
+  const pcpg::Normalization norm = pcpg::compute_normalization(s.view());
+  const std::vector<int> active{0, 1};
+  const Eigen::VectorXd weight = Eigen::VectorXd::Ones(2);
+  const pcpg::RslTuning t;
+  EXPECT_EQ(rsl::shorter_period_factor(s.view(), norm, active, weight, w / 3, w, 0.03, t), 3);
+  EXPECT_EQ(rsl::shorter_period_factor(s.view(), norm, active, weight, w / 2, w * 1.01, 0.03, t), 2);
+  // no multiple of the found fundamental near the estimate, or the estimate itself: unchanged
+  EXPECT_EQ(rsl::shorter_period_factor(s.view(), norm, active, weight, w / 2.5, w, 0.03, t), 1);
+  EXPECT_EQ(rsl::shorter_period_factor(s.view(), norm, active, weight, w, w, 0.03, t), 1);
+  pcpg::RslTuning only_halves = t;
+  only_halves.subharmonic_factors = 2;
+  EXPECT_EQ(rsl::shorter_period_factor(s.view(), norm, active, weight, w / 3, w, 0.03, only_halves), 1);
+}
+
+TEST(ShorterPeriodFactor, AWeakFundamentalUnderItsSecondHarmonicStays) {
+  // sin 2wt + 0.25 sin wt repeats only after 2 pi / w, though the estimate may take half of it:
+  // half a period later the weak fundamental is inverted, and the periodicity says so.
+  const double w = kTwoPi / 1.2;
+  const Signal s = make(12.0, 50.0, 1, [&](double t, int) { return std::sin(2 * w * t) + 0.25 * std::sin(w * t); });
+  const pcpg::Normalization norm = pcpg::compute_normalization(s.view());
+  EXPECT_EQ(rsl::shorter_period_factor(s.view(), norm, {0}, Eigen::VectorXd::Ones(1), w, 2 * w, 0.03, pcpg::RslTuning{}),
+            1);
+  // the same signal without its fundamental does repeat at half the period
+  const Signal h = make(12.0, 50.0, 1, [&](double t, int) { return std::sin(2 * w * t); });
+  const pcpg::Normalization hn = pcpg::compute_normalization(h.view());
+  EXPECT_EQ(rsl::shorter_period_factor(h.view(), hn, {0}, Eigen::VectorXd::Ones(1), w, 2 * w, 0.03, pcpg::RslTuning{}),
+            2);
+}
+
+TEST(RelabelHarmonics, MultiplesOfTheFactorStayHarmonicsTheRestDoNot) {
+  std::vector<std::vector<rsl::Peak>> peaks{{peak(1.0, 1.0), peak(3.0, 1.0)}, {peak(6.0, 1.0), peak(0.5, 1.0)}};
+  peaks[0][0].harmonic = 1;
+  peaks[0][1].harmonic = 3;
+  peaks[1][0].harmonic = 6;
+  peaks[1][1].harmonic = 0;
+  rsl::relabel_harmonics(peaks, 3);
+  EXPECT_EQ(peaks[0][0].harmonic, 0);
+  EXPECT_EQ(peaks[0][1].harmonic, 1);
+  EXPECT_EQ(peaks[1][0].harmonic, 2);
+  EXPECT_EQ(peaks[1][1].harmonic, 0);
+}
+
 // ---- splice_loop ----------------------------------------------------------------------------
 
 TEST(SpliceLoop, LoopsAWholeNumberOfPeriods) {

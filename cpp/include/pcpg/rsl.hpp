@@ -88,6 +88,13 @@ struct RslTuning {
   double significant_energy = 0.05;
   /// ... and a fundamental whose lowest explained harmonic is above this is not taken.
   int highest_lowest_harmonic = 4;
+  /// The period is the shortest the demonstration repeats at: a fundamental of the oscillators
+  /// is taken k times faster (k in 2 .. this) when the recording's own estimate is k times it
+  /// and the demonstration repeats one k-th of a period later as well as one period later, to
+  /// within the spread of that measure (shorter_period_factor). Otherwise slow drift and noise,
+  /// which oscillators started at a half or a third of the estimate learn, pass for the lower
+  /// harmonics of a subharmonic (a 0.545 s wave under 3 cm of noise was learned as 1.63 s).
+  int subharmonic_factors = 6;
   // ---- Error of a round -----------------------------------------------------------------
   /// The error window: at least this many periods, at least error_window_share of the loop.
   double error_window_periods = 3.0;
