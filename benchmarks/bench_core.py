@@ -2,7 +2,7 @@
 
 Measures in one run, on this machine:
 - ns per oscillator-step of the C++ learner (Euler, RK4) for N = 4, 16, 64 oscillators, and the
-  same for the NumPy reference of the tests (the baseline, same equations);
+  same for the NumPy reference (pcpg.testing.reference: the baseline, same equations);
 - mean step time of a PatternGenerator with 10 channels x 8 components, through its batch
   ``run`` (C++ loop; the worst case per step is measured by benchmarks/cpp).
 
@@ -14,19 +14,16 @@ from __future__ import annotations
 import argparse
 import json
 import platform
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
+import pcpg
+from pcpg import _core
+from pcpg.testing.reference import ReferencePool
+
 HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE.parent / "tests"))
-
-from reference_cpg import ReferencePool  # noqa: E402
-
-import pcpg  # noqa: E402
-from pcpg import _core  # noqa: E402
 
 GAINS = dict(gamma=8.0, mu=1.0, epsilon=0.9, eta=0.5, tau=2.0)
 

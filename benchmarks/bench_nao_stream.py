@@ -1,6 +1,6 @@
 """Command rate and jitter of ``pcpg run-nao --mode stream``, from the robot's side.
 
-The stand-in robot (tests/fake_almotion.py: a qi.Session on 127.0.0.1 with a service registered
+The stand-in robot (pcpg.testing.fake_nao: a qi.Session on 127.0.0.1 with a service registered
 as ``ALMotion``) records the time (``time.monotonic()``) at which every ``setAngles`` call
 arrives. In the same run, side by side:
 
@@ -35,8 +35,6 @@ from pathlib import Path
 import numpy as np
 
 HERE = Path(__file__).resolve().parent
-TESTS = HERE.parent / "tests"
-sys.path.insert(0, str(TESTS))
 
 
 def stats(times, rate):
@@ -90,9 +88,9 @@ def main(argv=None):
     ap.add_argument("--out", default=str(HERE / "results" / "bench_nao_stream.json"))
     args = ap.parse_args(argv)
 
-    from nao_helpers import FakeRobot
     from pcpg.nao_runner import start_pose
     from pcpg.testing import drum_pattern
+    from pcpg.testing.fake_nao import FakeRobot
 
     pattern = drum_pattern()
     names = list(pattern.channel_names)

@@ -28,7 +28,6 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
-sys.path.insert(0, str(ROOT / "tests"))
 
 METHODS = ("per-frame", "continuous")
 # the fastest a person's upper arm or forearm turns in these motions (deg/s); a faster step between
@@ -111,7 +110,7 @@ def recordings(demos: Path) -> dict:
 
 
 def _sweep_points(left, right, noise_m, rng):
-    from demo_helpers import body_points
+    from pcpg.testing.recordings import body_points
 
     P = body_points(left, right)
     for k in ("LElbow", "LWrist", "LHand", "RElbow", "RWrist", "RHand"):
@@ -121,9 +120,8 @@ def _sweep_points(left, right, noise_m, rng):
 
 def sweeps(seed=0) -> dict:
     """Generated motions through the singular poses, positions with 1 cm of noise, 30 fps."""
-    from demo_helpers import FORE, UPPER
-
     from pcpg.retarget import error_summary, retarget_arms
+    from pcpg.testing.recordings import FORE, UPPER
 
     rng = np.random.default_rng(seed)
     n = 300
@@ -179,9 +177,8 @@ def sweeps(seed=0) -> dict:
 
 
 def timings() -> dict:
-    from demo_helpers import body_points, random_arm_angles
-
     from pcpg.retarget import retarget_arms
+    from pcpg.testing.recordings import body_points, random_arm_angles
 
     rng = np.random.default_rng(1)
     out = {}

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from reference_cpg import ReferencePool
 
 from pcpg import _core
+from pcpg.testing.reference import ReferencePool
 
 GAINS = dict(gamma=8.0, mu=1.0, epsilon=0.9, eta=0.5, tau=2.0)
 INTEGRATORS = {"euler": _core.Integrator.EULER, "rk4": _core.Integrator.RK4}

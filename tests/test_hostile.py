@@ -431,7 +431,7 @@ def test_rates_are_bounded(option, tmp_path):
 
 @pytest.mark.parametrize("frame_time", [1e-12, 1e6])
 def test_bvh_frame_time_out_of_range_is_one_clean_error(frame_time, tmp_path, capsys):
-    from demo_helpers import write_bvh
+    from pcpg.testing.recordings import write_bvh
 
     n = 60
     ang = np.zeros((n, 4)) + 0.3 * np.sin(np.linspace(0, 12, n))[:, None]

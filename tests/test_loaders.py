@@ -4,7 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from demo_helpers import (
+from scipy.spatial.transform import Rotation
+
+from pcpg import nao
+from pcpg.errors import DemonstrationError
+from pcpg.loaders import detect_format, load_demonstration, load_points
+from pcpg.loaders.bvh import bvh_positions, parse_bvh
+from pcpg.testing.recordings import (
     KINECT_V1,
     body_points,
     write_angles,
@@ -13,12 +19,6 @@ from demo_helpers import (
     write_msr,
     write_positions,
 )
-from scipy.spatial.transform import Rotation
-
-from pcpg import nao
-from pcpg.errors import DemonstrationError
-from pcpg.loaders import detect_format, load_demonstration, load_points
-from pcpg.loaders.bvh import bvh_positions, parse_bvh
 
 ARM4 = ("ShoulderPitch", "ShoulderRoll", "ElbowYaw", "ElbowRoll")
 

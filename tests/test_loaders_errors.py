@@ -6,11 +6,11 @@ import re
 
 import numpy as np
 import pytest
-from demo_helpers import body_points, write_angles, write_bvh, write_kinect, write_msr, write_positions
 from scipy.spatial.transform import Rotation
 
 from pcpg.errors import DemonstrationError
 from pcpg.loaders import load_demonstration
+from pcpg.testing.recordings import body_points, write_angles, write_bvh, write_kinect, write_msr, write_positions
 
 
 def _body(n):

@@ -7,13 +7,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from demo_helpers import body_points, write_angles, write_bvh, write_kinect, write_msr, write_positions
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
 from pcpg.errors import DemonstrationError
 from pcpg.loaders import load_demonstration
+from pcpg.testing.recordings import body_points, write_angles, write_bvh, write_kinect, write_msr, write_positions
 
 FORMATS = ["msr3d", "kinect", "positions", "bvh", "angles"]
 SETTINGS = settings(max_examples=100, deadline=None, database=None, suppress_health_check=[HealthCheck.too_slow])

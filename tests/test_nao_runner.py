@@ -1,6 +1,6 @@
 """``pcpg run-nao`` against a stand-in for NAO behind the real transport.
 
-tests/fake_almotion.py is a real qi.Session listening on 127.0.0.1 with a service registered as
+pcpg.testing.fake_nao is a real qi.Session listening on 127.0.0.1 with a service registered as
 ``ALMotion``; it records every call with its time and enforces NAO's limits like the robot
 (unknown names rejected, angles clamped). The command line runs in a subprocess against it.
 Timing is not asserted here (machines are shared): benchmarks/bench_nao_stream.py measures it.
@@ -16,11 +16,13 @@ import time
 
 import numpy as np
 import pytest
-from nao_helpers import FakeRobot, crossing_pattern, needs_qi
+from nao_helpers import needs_qi
 from sim_helpers import make_pattern, needs_dart
 
 from pcpg import nao
 from pcpg.nao_runner import ARM_CHAINS, MIN_MOVE_TIME, PEAK_TO_MEAN, start_pose
+from pcpg.testing import crossing_pattern
+from pcpg.testing.fake_nao import FakeRobot
 
 pytestmark = [needs_dart]
 

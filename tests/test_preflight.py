@@ -8,10 +8,10 @@ import sys
 
 import numpy as np
 import pytest
-from nao_helpers import crossing_pattern
 from sim_helpers import make_pattern, needs_dart
 
 from pcpg import nao, preflight
+from pcpg.testing import crossing_pattern
 
 pytestmark = needs_dart
 

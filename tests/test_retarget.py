@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from demo_helpers import SHARED_DEMOS, body_points, random_arm_angles
+from demo_helpers import SHARED_DEMOS
 from scipy.spatial.transform import Rotation
 
 from pcpg import nao
@@ -18,6 +18,7 @@ from pcpg.retarget import (
     retargeting_line,
     saturate,
 )
+from pcpg.testing.recordings import body_points, random_arm_angles
 
 UP_AXES = ["+z", "+y", "-y", "+x", "-z"]
 
@@ -159,7 +160,7 @@ def test_sides_camera_swaps_mirrored_labels():
 
 
 def test_library_fk_matches_the_test_fk():
-    from demo_helpers import arm_points
+    from pcpg.testing.recordings import arm_points
 
     rng = np.random.default_rng(9)
     a = random_arm_angles(rng, 50, "R")
@@ -407,7 +408,7 @@ def test_report_figures_and_the_summary_line():
 
 
 def test_loaded_demonstration_records_the_retargeting(tmp_path):
-    from demo_helpers import write_kinect
+    from pcpg.testing.recordings import write_kinect
 
     from pcpg.loaders import load_demonstration
 

@@ -1,10 +1,23 @@
-"""``pcpg.testing``: generated signals and patterns with a known answer, for the tests and the
-benchmarks.
+"""``pcpg.testing``: generated signals, patterns and recordings with a known answer, for the
+tests, the benchmarks and anyone checking pcpg on their own machine.
 
-A generated signal is a function of time whose period and shape are known exactly;
-:func:`signal_error` judges a learned Pattern against that clean shape with the project's one
-waveform error (:func:`pcpg.metrics.cycle_error`), so a test, a benchmark and the report of a
-real recording (:func:`pcpg.metrics.waveform_error`) measure the same thing.
+This module holds the generated signals and patterns. A generated signal is a function of time
+whose period and shape are known exactly; :func:`signal_error` judges a learned Pattern against
+that clean shape with the project's one waveform error (:func:`pcpg.metrics.cycle_error`), so a
+test, a benchmark and the report of a real recording (:func:`pcpg.metrics.waveform_error`)
+measure the same thing.
+
+Its submodules, each imported on its own:
+
+* :mod:`pcpg.testing.recordings`: synthetic human arm poses from NAO-convention angles (arm
+  kinematics written independently of :mod:`pcpg.retarget`) and writers of recordings in the
+  formats the loaders read (Kinect v1, MSR Real3D, position and angle tables, BVH);
+* :mod:`pcpg.testing.reference`: the NumPy reference of the learning dynamics, the executable
+  specification of DESIGN.md's equations, used to check the C++ core and as its speed baseline;
+* :mod:`pcpg.testing.fake_nao`: a stand-in for NAO behind the real transport (a ``qi.Session``
+  on 127.0.0.1 with a fake ``ALMotion``), run in a subprocess; needs the ``qi`` package.
+
+Nothing here imports pytest.
 """
 
 from __future__ import annotations
@@ -13,9 +26,10 @@ import math
 
 import numpy as np
 
-from .metrics import cycle_error
+from ..metrics import cycle_error
 
-__all__ = ["harmonic_signal", "phase_of_fundamental", "signal_error", "drum_components", "drum_pattern", "DRUM_HZ"]
+__all__ = ["harmonic_signal", "phase_of_fundamental", "signal_error", "drum_components", "drum_pattern", "DRUM_HZ",
+           "crossing_pattern"]
 
 
 def harmonic_signal(w, harmonics, amplitudes, phases, offset=0.0):
@@ -80,6 +94,22 @@ def drum_components():
 
 def drum_pattern():
     """The drumming pattern of :func:`drum_components` at DRUM_HZ as a :class:`pcpg.Pattern`."""
-    from .pattern import Pattern
+    from ..pattern import Pattern
 
     return Pattern.from_components(2 * math.pi * DRUM_HZ, drum_components())
+
+
+def crossing_pattern(hz: float = 0.8):
+    """Both forearms bent across the body in front of the chest; the elbows bend further in
+    during the second half of each cycle, and the drumsticks cross (stick-stick contact) there.
+    Without sticks nothing touches; at amplitude 0 (the start pose) nothing touches."""
+    from ..pattern import Pattern
+
+    left = {"LShoulderPitch": (0.3, []), "LShoulderRoll": (0.3, []), "LElbowYaw": (-0.5, []),
+            "LElbowRoll": (-0.75, [(1, 0.5, 0.0)])}
+    comps = dict(left)
+    for name, (off, parts) in left.items():
+        same = name.endswith("Pitch")  # pitch is not mirrored; roll and yaw are
+        comps["R" + name[1:]] = (off if same else -off,
+                                 [(k, a, p if same else p + math.pi) for k, a, p in parts])
+    return Pattern.from_components(2 * math.pi * hz, comps)

@@ -1,5 +1,5 @@
-"""A stand-in for NAO behind the real transport: a qi.Session listening on 127.0.0.1 with a
-service registered as ``ALMotion``.
+"""``pcpg.testing.fake_nao``: a stand-in for NAO behind the real transport, a ``qi.Session``
+listening on 127.0.0.1 with a service registered as ``ALMotion``.
 
 It implements the ALMotion calls pcpg uses, with NAOqi's signatures (``getAngles(names,
 useSensors)``, ``setAngles(names, angles, fractionMaxSpeed)``, ``angleInterpolation(names,
@@ -11,22 +11,53 @@ a joint or chain name it does not know is rejected (the call raises), angles bey
 limits are clamped (and the clamp is recorded). Every call is appended to a JSON-lines file
 with its time (``time.monotonic()``, the same clock in every process) and, for motion calls,
 what the fake saw (clamps, the fastest key-frame velocity as a share of the joint's limit).
+Not a physics model: the joints follow their commands exactly.
 
-Run: ``python fake_almotion.py RECORD.jsonl`` prints ``URL tcp://127.0.0.1:PORT`` and serves
-until SIGTERM. Not a physics model: the joints follow their commands exactly.
+Run it in its own process: ``python -m pcpg.testing.fake_nao RECORD.jsonl`` prints ``URL
+tcp://127.0.0.1:PORT`` and serves until SIGTERM or Ctrl-C. :class:`FakeRobot` does that from
+Python (``url``, ``calls()``, ``wait_for()``, ``stop()``, ``kill()``)::
+
+    from pcpg.testing.fake_nao import FakeRobot
+
+    robot = FakeRobot("calls.jsonl")
+    try:
+        ...  # pcpg run-nao PATTERN --url robot.url
+        print(len(robot.calls("setAngles")))
+    finally:
+        robot.stop()
+
+The service needs the ``qi`` package (NAOqi's messaging, ``pip install 'pcpg[nao]'``); it is
+imported only when the service starts, and its absence is reported as a
+:class:`ModuleNotFoundError` that says so. Importing this module, and reading a record with
+:func:`read_calls`, need no ``qi``.
 """
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import signal
+import subprocess
 import sys
 import threading
 import time
+from pathlib import Path
 
-import qi
+from .. import nao
 
-from pcpg import nao
+__all__ = ["FakeRobot", "FakeALMotion", "read_calls", "main", "REST", "CHAINS"]
+
+QI_MISSING = ("pcpg.testing.fake_nao needs the 'qi' package (NAOqi's messaging) to serve a fake ALMotion; "
+              "install it with pip install 'pcpg[nao]'")
+
+
+def _import_qi():
+    try:
+        import qi
+    except ImportError:
+        raise ModuleNotFoundError(QI_MISSING, name="qi") from None
+    return qi
+
 
 ARM = {j.name: j for j in nao.ARM_JOINTS}
 HANDS = ("LHand", "RHand")
@@ -95,8 +126,10 @@ def _clamp(name, angle):
     return c, c != angle
 
 
-@qi.multiThreaded()
 class FakeALMotion:
+    """The fake ALMotion service; :func:`main` registers it (as qi's ``multiThreaded``: its calls
+    may run concurrently, a lock guards the state) and records every call to ``record_path``."""
+
     def __init__(self, record_path):
         self._lock = threading.Lock()
         self._file = open(record_path, "a", encoding="utf-8")
@@ -224,11 +257,22 @@ class FakeALMotion:
         self._log("killTasksUsingResources", [resourceNames])
 
 
-def main(argv):
+def main(argv=None) -> int:
+    """``python -m pcpg.testing.fake_nao RECORD.jsonl``: serve until SIGTERM or SIGINT."""
+    argv = sys.argv if argv is None else argv
+    if len(argv) != 2:
+        print("usage: python -m pcpg.testing.fake_nao RECORD.jsonl", file=sys.stderr)
+        return 2
+    try:
+        qi = _import_qi()
+    except ModuleNotFoundError as exc:
+        print(exc, file=sys.stderr)
+        return 2
+    qi.logging.setLevel(qi.logging.SILENT)
     record = argv[1]
     session = qi.Session()
     session.listenStandalone("tcp://127.0.0.1:0")
-    service = FakeALMotion(record)
+    service = qi.multiThreaded()(FakeALMotion)(record)
     session.registerService("ALMotion", service)
     done = threading.Event()
     signal.signal(signal.SIGTERM, lambda *a: done.set())
@@ -240,6 +284,71 @@ def main(argv):
     return 0
 
 
+def read_calls(record, method: str | None = None) -> list[dict]:
+    """The calls recorded in ``record`` (a JSON-lines file the fake writes), oldest first; only
+    those of ``method`` if given. A last line still being written is left out."""
+    record = Path(record)
+    if not record.exists():
+        return []
+    text = record.read_text()
+    lines = text.split("\n")
+    if not text.endswith("\n"):
+        lines = lines[:-1]  # the line the robot is writing now: not a whole record yet
+    out = [json.loads(line) for line in lines if line.strip()]
+    return [c for c in out if method is None or c["method"] == method]
+
+
+class FakeRobot:
+    """The fake ALMotion in a subprocess (``python -m pcpg.testing.fake_nao record``), started
+    at construction: ``url`` is where it listens, :meth:`calls` what it has recorded, ``log`` its
+    stderr (``record`` with the suffix ``.stderr``).
+
+    Raises :class:`ModuleNotFoundError` if ``qi`` is not installed, :class:`RuntimeError` (with
+    the process's stderr) if the process does not start.
+    """
+
+    def __init__(self, record):
+        if importlib.util.find_spec("qi") is None:
+            raise ModuleNotFoundError(QI_MISSING, name="qi")
+        self.record = Path(record)
+        self.log = self.record.with_suffix(".stderr")
+        with open(self.log, "w") as err:
+            self.proc = subprocess.Popen([sys.executable, "-m", "pcpg.testing.fake_nao", str(self.record)],
+                                         stdout=subprocess.PIPE, stderr=err, text=True)
+        line = self.proc.stdout.readline()
+        self.proc.stdout.close()
+        if not line.startswith("URL "):
+            self.proc.kill()
+            self.proc.wait(10)
+            raise RuntimeError(f"the fake robot did not start: {line!r} {self.log.read_text()}")
+        self.url = line.split()[1]
+
+    def calls(self, method: str | None = None) -> list[dict]:
+        """The calls recorded so far (see :func:`read_calls`)."""
+        return read_calls(self.record, method)
+
+    def wait_for(self, method: str, count: int = 1, timeout: float = 60.0) -> None:
+        """Wait until ``count`` calls of ``method`` are recorded; AssertionError after ``timeout`` s."""
+        end = time.monotonic() + timeout
+        while len(self.calls(method)) < count:
+            if time.monotonic() > end:
+                raise AssertionError(f"no {count} {method} calls within {timeout} s")
+            time.sleep(0.05)
+
+    def kill(self) -> None:
+        """End the robot process at once (SIGKILL): it answers no more calls."""
+        self.proc.kill()
+        self.proc.wait(10)
+
+    def stop(self) -> None:
+        """End the robot (SIGTERM, then SIGKILL after 10 s) if it still runs."""
+        if self.proc.poll() is None:
+            self.proc.terminate()
+            try:
+                self.proc.wait(10)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+
+
 if __name__ == "__main__":
-    qi.logging.setLevel(qi.logging.SILENT)
-    sys.exit(main(sys.argv))
+    sys.exit(main())

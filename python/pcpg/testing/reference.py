@@ -1,7 +1,13 @@
-"""NumPy reference of the learning dynamics (DESIGN.md), written independently of the C++ core.
+"""``pcpg.testing.reference``: the NumPy reference of the learning dynamics, written
+independently of the C++ core.
 
-It uses the textbook form th_i = atan2(x_i, -y_i) and sin(d_i - p_i) directly, where the core
-uses an equivalent sin/cos expansion; its only purpose is to check the core.
+:class:`ReferencePool` is the executable specification of the oscillator-pool equations of
+DESIGN.md ("The oscillator pool"): the same state (x, y, w, a, p per oscillator, c per channel),
+the same derivatives, the same Euler and RK4 steps, in the textbook form th_i = atan2(x_i, -y_i)
+and sin(d_i - p_i) where the core uses an equivalent sin/cos expansion. It is used for two
+things only: to check the core step by step (tests/test_core_dynamics.py) and as the speed
+baseline of the core (benchmarks/bench_core.py). It is not a learner: no suggestion rounds, no
+recording, no Pattern; use :func:`pcpg.learn` for that.
 """
 
 from __future__ import annotations
@@ -13,6 +19,15 @@ W_MIN = 1e-9
 
 
 class ReferencePool:
+    """One pool per channel, ``oscillators[c]`` oscillators in channel ``c``; ``gains`` a mapping
+    with ``gamma``, ``mu``, ``epsilon``, ``eta``, ``tau``; the phases are relative to the first
+    oscillator of ``reference_channel``.
+
+    ``state`` holds the arrays ``x``, ``y``, ``w``, ``a``, ``p`` (one entry per oscillator) and
+    ``c`` (one per channel); ``mean`` and ``scale`` (per channel) normalise the teaching signal
+    as the core does (``(raw - mean) / scale``). Set them directly to start from a given state.
+    """
+
     def __init__(self, oscillators, gains, reference_channel=0):
         self.channel = np.repeat(np.arange(len(oscillators)), oscillators)
         self.first = np.concatenate([[0], np.cumsum(oscillators)])
@@ -25,6 +40,8 @@ class ReferencePool:
         self.scale = np.ones(len(oscillators))
 
     def derivative(self, s, P):
+        """The time derivatives of state ``s`` (a dict like :attr:`state`) under the normalised
+        teaching signal ``P`` (one value per channel)."""
         g = self.g
         x, y, w, a, p, c = s["x"], s["y"], s["w"], s["a"], s["p"], s["c"]
         Q = c + np.bincount(self.channel, weights=a * x, minlength=len(c))
@@ -50,6 +67,9 @@ class ReferencePool:
         )
 
     def step(self, raw_begin, raw_mid, raw_end, dt, integrator="euler"):
+        """Advance :attr:`state` by ``dt``: the raw teaching signal at the start, middle and end
+        of the step (one value per channel; Euler reads only the start), ``integrator`` "euler"
+        or "rk4". The phase offsets are wrapped to [-pi, pi] afterwards, as in the core."""
         s = self.state
         norm = lambda v: (np.asarray(v, float) - self.mean) / self.scale
         if integrator == "euler":
