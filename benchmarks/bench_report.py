@@ -22,6 +22,7 @@ wall time.
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
 import platform
 import statistics
@@ -49,9 +50,16 @@ def demo_simulation(duration: float = 10.0):
     return simulate(result.pattern, duration, scene="drum")
 
 
+def legacy_module(name: str):
+    """A module of benchmarks/legacy (the former code, kept unchanged), loaded from its file."""
+    spec = importlib.util.spec_from_file_location(f"legacy_{name}", HERE / "legacy" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
 def baseline_save(sim, directory: Path) -> list[Path]:
-    sys.path.insert(0, str(HERE / "legacy"))
-    import render_c728d86 as old
+    old = legacy_module("render_c728d86")
 
     sim.save(directory, gif=False, stills=0, plots=False)  # the data files, unchanged code
     out = [old.plot_tracking(sim, directory / "tracking.png"), old.plot_torques(sim, directory / "torques.png")]

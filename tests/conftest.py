@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import pytest
 
+# The pytest-only helper modules beside the tests (skip markers, test doubles) are importable
+# through pyproject.toml's ``pythonpath = ["tests"]``; the generators are in pcpg.testing.
 TESTS = Path(__file__).resolve().parent
-if str(TESTS) not in sys.path:
-    sys.path.insert(0, str(TESTS))  # helper modules beside the tests (not a package named tests)
 
 SHARED = TESTS.parents[1] / "shared"
 

@@ -296,10 +296,6 @@ def test_simulate_is_in_free_space_unless_the_drum_is_asked_for(a_pattern, tmp_p
 
 @needs_dart
 def test_a_drum_page_says_how_the_pad_was_placed(tmp_path):
-    import sys as _sys
-    from pathlib import Path
-
-    _sys.path.insert(0, str(Path(__file__).parent))
     from sim_helpers import make_pattern
 
     make_pattern().save(tmp_path / "drum.json")

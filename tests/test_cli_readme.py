@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
+import importlib.util
 import re
-import sys
 from pathlib import Path
 
 import pytest
@@ -61,11 +61,10 @@ def test_the_rsl_benchmark_table_is_the_measured_one():
     result = ROOT / "benchmarks" / "results" / "bench_learning.json"
     if not result.exists():
         pytest.skip("benchmarks/results/bench_learning.json is not in this checkout")
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    try:
-        from bench_learning import markdown_rows
-    finally:
-        sys.path.remove(str(ROOT / "benchmarks"))
+    spec = importlib.util.spec_from_file_location("bench_learning", ROOT / "benchmarks" / "bench_learning.py")
+    bench_learning = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench_learning)
+    markdown_rows = bench_learning.markdown_rows
     text = README.read_text(encoding="utf-8").splitlines()
     for row in markdown_rows(json.loads(result.read_text())["summary"]):
         assert row in text, f"the README's RSL table lacks the measured row {row}"
