@@ -196,6 +196,32 @@ PYBIND11_MODULE(_core, m) {
         },
         "values"_a, "lag"_a, "weight"_a, "variance"_a);
 
+  py::class_<pcpg::SpliceOptions>(m, "SpliceOptions", "How a loop is spliced (pcpg/metrics.hpp); the defaults are the core's")
+      .def(py::init<>())
+      .def_readwrite("range", &pcpg::SpliceOptions::range)
+      .def_readwrite("prior_scale", &pcpg::SpliceOptions::prior_scale)
+      .def_readwrite("seam_periods", &pcpg::SpliceOptions::seam_periods)
+      .def_readwrite("short_share", &pcpg::SpliceOptions::short_share)
+      .def_readwrite("coverage_power", &pcpg::SpliceOptions::coverage_power);
+
+  py::class_<pcpg::LoopWindow>(m, "LoopWindow")
+      .def_readonly("found", &pcpg::LoopWindow::found)
+      .def_readonly("start", &pcpg::LoopWindow::start)
+      .def_readonly("length", &pcpg::LoopWindow::length);
+
+  m.def("splice_loop",
+        [](const Eigen::Ref<const Eigen::VectorXd>& times, const Eigen::Ref<const RowMatrix>& values,
+           const Eigen::VectorXd& mean, const Eigen::VectorXd& scale, double period, double rate,
+           const pcpg::SpliceOptions& options) {
+          pcpg::SignalView s = view(times, values);
+          pcpg::Normalization norm;
+          norm.mean = mean;
+          norm.scale = scale;
+          py::gil_scoped_release release;
+          return pcpg::splice_loop(s, norm, period, rate, options);
+        },
+        "times"_a, "values"_a, "mean"_a, "scale"_a, "period"_a, "rate"_a, "options"_a = pcpg::SpliceOptions{});
+
   py::class_<pcpg::Pattern, std::shared_ptr<pcpg::Pattern>>(m, "Pattern")
       .def(py::init([](double fundamental, const std::vector<py::tuple>& channels, const std::string& provenance) {
              std::vector<pcpg::Channel> out;
@@ -251,6 +277,26 @@ PYBIND11_MODULE(_core, m) {
         check(r, "load", message);
         return std::const_pointer_cast<pcpg::Pattern>(out);
       }, "path"_a);
+
+  py::class_<pcpg::CycleFit>(m, "CycleFit")
+      .def_readonly("error", &pcpg::CycleFit::error)
+      .def_readonly("shift", &pcpg::CycleFit::shift)
+      .def_readonly("channel_error", &pcpg::CycleFit::channel_error);
+
+  m.def("cycle_error",
+        [](const pcpg::Pattern& pattern, const Eigen::Ref<const Eigen::MatrixXd>& reference,
+           const std::vector<int>& channels, const std::vector<double>& weight) {
+          pcpg::CycleFit fit;
+          std::string message;
+          pcpg::Result r;
+          {
+            py::gil_scoped_release release;
+            r = pcpg::cycle_error(pattern, reference, channels, weight, &fit, &message);
+          }
+          check(r, "cycle_error", message);
+          return fit;
+        },
+        "pattern"_a, "reference"_a, "channels"_a, "weight"_a = std::vector<double>{});
 
   m.def("make_pattern",
         [](const pcpg::Learner& l, const std::vector<std::string>& names, const std::string& provenance,

@@ -139,3 +139,66 @@ def test_repeat_error_is_the_weighted_difference_one_lag_later():
     assert repeat_error(x, 10, [0.0, 0.0], var).size == 0
     with pytest.raises(pcpg.PcpgError, match="one weight and one variance per channel"):
         repeat_error(x, 10, [1.0], var)
+
+
+def _cycle_error_by_numpy(pattern, ref, cols, shifts=20000):
+    """The definition, computed independently: the pattern at 2 pi (i + 0.5) / bins + s for a very
+    fine grid of shifts s, the smallest sum of mean squared differences over the sum of the
+    reference's variances (constant reference columns left out)."""
+    bins = ref.shape[0]
+    var = ref.var(axis=0)
+    moving = var > 1e-12 * np.maximum(1.0, np.abs(ref).max(axis=0)) ** 2
+    phase = 2 * np.pi * (np.arange(bins) + 0.5) / bins
+    s = 2 * np.pi * np.arange(shifts) / shifts
+    cyc = pattern.evaluate((phase[None, :] + s[:, None]).ravel()).reshape(shifts, bins, -1)
+    cyc = cyc[:, :, np.asarray(cols)[moving]]
+    err2 = np.mean((cyc - ref[None, :, moving]) ** 2, axis=1).sum(axis=1)
+    return float(np.sqrt(err2.min() / var[moving].sum()))
+
+
+def test_cycle_error_is_the_definition():
+    """pcpg.metrics.cycle_error (the core's pcpg::cycle_error, the learner's round error too)
+    against a brute-force NumPy computation of its definition: a noisy, shifted, rescaled cycle
+    of three joints, one of them constant in the reference."""
+    from pcpg.metrics import cycle_error
+
+    pattern = pcpg.Pattern.from_components(2 * np.pi * 0.9, {
+        "a": (0.2, [(1, 0.8, 0.3), (2, 0.3, -1.0), (5, 0.05, 2.0)]),
+        "b": (-0.4, [(1, 0.2, 1.1), (3, 0.1, 0.2)]),
+        "c": (1.0, [(1, 0.5, 0.0)]),
+    })
+    rng = np.random.default_rng(3)
+    bins = 96
+    phase = 2 * np.pi * (np.arange(bins) + 0.5) / bins
+    other = pcpg.Pattern.from_components(2 * np.pi * 0.9, {
+        "a": (0.25, [(1, 0.9, 0.3), (2, 0.25, -0.9), (5, 0.05, 2.0)]),
+        "b": (-0.4, [(1, 0.2, 1.4), (3, 0.12, 0.2)]),
+        "c": (1.0, [(1, 0.5, 0.0)]),
+    })
+    ref = other.evaluate(phase + 1.234) + 0.02 * rng.standard_normal((bins, 3))
+    ref[:, 2] = 0.7  # the pattern's joint c moves; the reference's does not: left out
+    got = cycle_error(pattern, ref)
+    want = _cycle_error_by_numpy(pattern, ref, [0, 1, 2])
+    assert 0.1 < want < 0.5
+    assert got == pytest.approx(want, rel=1e-6)
+    # the same for a subset of the channels, in another order
+    assert cycle_error(pattern, ref[:, [1, 0]], channels=[1, 0]) == pytest.approx(want, rel=1e-6)
+    # a cycle of the pattern itself, shifted between any grid points: 0
+    assert cycle_error(pattern, pattern.evaluate(phase + 0.1234567)) < 1e-7
+    # one channel: RMS(pattern - reference) / std(reference) at the best shift
+    one = cycle_error(pattern, ref[:, 1], channels=[1])
+    assert one == pytest.approx(_cycle_error_by_numpy(pattern, ref[:, [1]], [1]), rel=1e-6)
+
+
+def test_cycle_error_refuses_a_reference_it_cannot_judge():
+    from pcpg.metrics import cycle_error
+
+    pattern = pcpg.Pattern.from_components(2 * np.pi, {"a": (0.0, [(1, 1.0, 0.0)])})
+    with pytest.raises(pcpg.LearningError, match="bins >= 4"):
+        cycle_error(pattern, np.zeros((3, 1)))
+    with pytest.raises(pcpg.LearningError, match="shape"):
+        cycle_error(pattern, np.zeros((16, 2)))
+    with pytest.raises(pcpg.LearningError, match="channel 3"):
+        cycle_error(pattern, np.zeros(16), channels=[3])
+    with pytest.raises(pcpg.LearningError, match="non-finite"):
+        cycle_error(pattern, np.full(16, np.nan))

@@ -275,4 +275,190 @@ std::vector<double> repeat_error(const double* values, int samples, int channels
   return out;
 }
 
+Result cycle_error(const Pattern& pattern, const Eigen::Ref<const Eigen::MatrixXd>& reference,
+                   const std::vector<int>& channels, const std::vector<double>& weight, CycleFit* out,
+                   std::string* message) {
+  const auto fail = [&](const std::string& why) {
+    if (message) *message = why;
+    return Result::InvalidArgument;
+  };
+  const int bins = static_cast<int>(reference.rows());
+  const int K = static_cast<int>(reference.cols());
+  if (bins < 4) return fail("the reference cycle needs at least 4 bins, got " + std::to_string(bins));
+  if (static_cast<int>(channels.size()) != K)
+    return fail("the reference cycle has " + std::to_string(K) + " columns for " + std::to_string(channels.size()) +
+                " channels");
+  for (int c : channels)
+    if (c < 0 || c >= pattern.channels())
+      return fail("channel " + std::to_string(c) + " is not one of the pattern's " + std::to_string(pattern.channels()));
+  if (!weight.empty() && static_cast<int>(weight.size()) != K)
+    return fail("need one weight per channel (" + std::to_string(K) + "), got " + std::to_string(weight.size()));
+  for (double w : weight)
+    if (!std::isfinite(w) || w < 0.0) return fail("the weights must be finite and >= 0");
+  if (!reference.allFinite()) return fail("the reference cycle holds non-finite values");
+  CycleFit fit;
+  fit.channel_error.assign(static_cast<size_t>(K), 0.0);
+  // The judged channels, their variances and weights.
+  std::vector<int> judged;
+  std::vector<double> var, w;
+  for (int k = 0; k < K; ++k) {
+    const auto col = reference.col(k);
+    const double v = (col.array() - col.mean()).square().mean();
+    const double big = std::max(1.0, col.cwiseAbs().maxCoeff());
+    const double wk = weight.empty() ? v : weight[static_cast<size_t>(k)];
+    if (!(v > 1e-12 * big * big) || !(wk > 0.0)) continue;
+    judged.push_back(k);
+    var.push_back(v);
+    w.push_back(wk);
+  }
+  const int J = static_cast<int>(judged.size());
+  if (J == 0) {
+    *out = fit;
+    return Result::Ok;
+  }
+  // The grid of shifts from one evaluation of the cycle at n = kCycleShiftsPerBin bins phases:
+  // bin i (phase (i + 0.5) / bins) shifted by m / n of a period is point S i + S / 2 + m of it.
+  constexpr int S = kCycleShiftsPerBin;
+  const int n = S * bins;
+  Eigen::MatrixXd fine(n, J);
+  for (int a = 0; a < J; ++a)
+    for (int j = 0; j < n; ++j) fine(j, a) = pattern.evaluate(channels[static_cast<size_t>(judged[a])], kTwoPi * j / n);
+  Eigen::VectorXd err2(J);
+  const auto total_of = [&](const Eigen::VectorXd& e) {
+    double total = 0.0;
+    for (int a = 0; a < J; ++a) total += w[static_cast<size_t>(a)] * e[a] / var[static_cast<size_t>(a)];
+    return total;
+  };
+  double best = 1e300;
+  int best_m = 0;
+  Eigen::VectorXd best_err2 = Eigen::VectorXd::Zero(J);
+  for (int m = 0; m < n; ++m) {
+    err2.setZero();
+    for (int a = 0; a < J; ++a) {
+      const auto ref = reference.col(judged[a]);
+      for (int i = 0; i < bins; ++i) {
+        const double d = fine((S * i + S / 2 + m) % n, a) - ref[i];
+        err2[a] += d * d;
+      }
+    }
+    const double total = total_of(err2);
+    if (total < best) {
+      best = total;
+      best_m = m;
+      best_err2 = err2;
+    }
+  }
+  double best_shift = kTwoPi * best_m / n;
+  // Refined between the neighbours of the best grid shift: a shift quantised to the grid alone
+  // costs up to k pi / n of the k-th harmonic.
+  const auto shifted = [&](double shift, Eigen::VectorXd* e) {
+    e->setZero();
+    for (int a = 0; a < J; ++a) {
+      const int c = channels[static_cast<size_t>(judged[a])];
+      const auto ref = reference.col(judged[a]);
+      for (int i = 0; i < bins; ++i) {
+        const double d = pattern.evaluate(c, kTwoPi * (i + 0.5) / bins + shift) - ref[i];
+        (*e)[a] += d * d;
+      }
+    }
+    return total_of(*e);
+  };
+  const double step = kTwoPi / n;
+  const double shift = detail::golden_section_min([&](double s) { return shifted(s, &err2); },
+                                                  best_shift - step, best_shift + step, 1e-9);
+  if (shifted(shift, &err2) < best) {
+    best_err2 = err2;
+    best_shift = shift;
+  }
+  double sq = 0.0, weights = 0.0;
+  for (int a = 0; a < J; ++a) {
+    const double e2 = best_err2[a] / bins / var[static_cast<size_t>(a)];
+    fit.channel_error[static_cast<size_t>(judged[a])] = std::sqrt(e2);
+    sq += w[static_cast<size_t>(a)] * e2;
+    weights += w[static_cast<size_t>(a)];
+  }
+  fit.error = std::sqrt(sq / weights);
+  fit.shift = std::remainder(best_shift, kTwoPi);
+  *out = fit;
+  return Result::Ok;
+}
+
+LoopWindow splice_loop(const SignalView& s, const Normalization& norm, double period, double rate,
+                       const SpliceOptions& t) {
+  LoopWindow out;
+  if (!ok(validate(s, nullptr)) || s.samples < 2 || !std::isfinite(period) || !(period > 0.0) || !std::isfinite(rate) ||
+      !(rate > 0.0) || norm.mean.size() != s.channels || norm.scale.size() != s.channels)
+    return out;
+  const double grid_dt = std::min(period / 64.0, 1.0 / rate);
+  const double Dc = s.duration();
+  const int ng = static_cast<int>(std::ceil(Dc / grid_dt)) + 1;
+  const Eigen::MatrixXd g = detail::resample(s, norm, 0.0, Dc, ng);
+  const double h = Dc / ng;
+  // Periods that fit with the whole range added; on a short recording, where one period is at
+  // least short_share of it, the most whole periods that fit with the two grid points a seam is
+  // judged over at least: a recording of 4.06 periods loops four of them (the count with the
+  // range added, three, left a quarter of it unlearned while the waveform error and the Fourier
+  // fit see all of it). On a long one a seam judged over two points only is not worth the one
+  // period more.
+  const int allowed = static_cast<int>(std::floor(Dc / (period * (1.0 + t.range))));
+  const int most = static_cast<int>(std::floor((Dc - 2.0 * h) / period));
+  const int periods = period >= t.short_share * Dc ? std::max(allowed, most) : allowed;
+  const int quarter = std::max(2, static_cast<int>(std::lround(t.seam_periods * period / h)));
+  int span = quarter;  // grid points the seam is judged over, for the window count at hand
+  auto seam_of = [&](int si, int li) {
+    double seam = 0.0;
+    for (int q = 0; q < span; ++q) seam += (g.col(si + q) - g.col(si + li + q)).squaredNorm();
+    return seam / span;
+  };
+  double best = 1e300;
+  int best_si = -1, best_li = 0, best_span = quarter;
+  out.start = 0.0;
+  out.length = std::max(1, periods) * period;
+  for (int n_p = std::max(2, periods); n_p >= std::max(2, periods - 1); --n_p) {
+    span = std::clamp(ng - 1 - static_cast<int>(std::lround(n_p * period / h)), 2, quarter);
+    // Prefer longer windows: they hold more of the demonstration (a loop of two of a
+    // recording's three periods leaves a third of it unlearned). A seam is weighed by the
+    // ratio of lengths to the power coverage_power.
+    const double longer = std::pow(static_cast<double>(periods) / n_p, t.coverage_power);
+    for (int li = static_cast<int>(std::floor(n_p * period * (1.0 - t.range) / h));
+         li <= static_cast<int>(std::ceil(n_p * period * (1.0 + t.range) / h)); ++li) {
+      // The seam decides the length only where it clearly prefers one: on a noisy recording
+      // every length has about the same seam, and the window's edge, 3 % off, would win by
+      // chance and set the period the oscillators learn (the loop's, not the signal's). A
+      // length 1 % off n T costs twice its seam; on a clean signal the true length's seam is
+      // near zero and wins regardless.
+      const double off = (li * h / (n_p * period) - 1.0) / t.prior_scale;
+      const double prior = 1.0 + off * off;
+      for (int si = 0; si + li + span < ng; si += std::max(1, span / 4)) {
+        const double seam = seam_of(si, li) * longer * prior;
+        if (seam < best) {
+          best = seam;
+          best_si = si;
+          best_li = li;
+          best_span = span;
+        }
+      }
+    }
+  }
+  if (best_si >= 0) {
+    // The grid quantises the length to h (up to 1/64 period): a loop that long is off by a
+    // fraction of a period at every pass, and the oscillators lock to the loop instead of the
+    // signal (a frequency bias of that fraction over the number of periods). The seam is
+    // quadratic in the length near its minimum: take the vertex of the parabola through the
+    // best length and its two neighbours.
+    double offset = 0.0;
+    span = best_span;
+    if (best_li > 1 && best_si + best_li + 1 + span < ng) {
+      const double sm = seam_of(best_si, best_li - 1), s0 = seam_of(best_si, best_li),
+                   sp = seam_of(best_si, best_li + 1);
+      const double curvature = sm - 2.0 * s0 + sp;
+      if (curvature > 0.0) offset = std::clamp(0.5 * (sm - sp) / curvature, -0.5, 0.5);
+    }
+    out.found = true;
+    out.start = best_si * h;
+    out.length = (best_li + offset) * h;
+  }
+  return out;
+}
+
 }  // namespace pcpg

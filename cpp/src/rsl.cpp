@@ -172,7 +172,11 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
   double simulated = 0.0;
   // Round 0 already replays a whole number of periods of the estimate: no seam.
   double loop_start = 0.0, loop_length = D;
-  rsl::splice_loop(taught, norm, estimate.period, fs, tune, &loop_start, &loop_length);
+  {
+    const LoopWindow loop = splice_loop(taught, norm, estimate.period, fs, tune.splice);
+    loop_start = loop.start;
+    loop_length = loop.length;
+  }
   std::vector<std::shared_ptr<const Pattern>> round_pattern;  // per round; null without a fundamental
   std::vector<double> round_periodicity;
   // The final round (RslTuning::final_round): once the rounds stop, one more learns the
@@ -398,8 +402,10 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
       loop_length = last.length;
       final_round = true;
     } else {
-      rsl::splice_loop(*cur, norm, rsl::splice_period(period, estimate.period, tune.estimate_anchor), fs, tune,
-                       &loop_start, &loop_length);
+      const LoopWindow loop =
+          splice_loop(*cur, norm, rsl::splice_period(period, estimate.period, tune.estimate_anchor), fs, tune.splice);
+      loop_start = loop.start;
+      loop_length = loop.length;
     }
     // Phases of the suggestions refer to the end of this round; the next round replays the loop
     // from its start, so advance them to the phase the signal has there. On a new signal (a

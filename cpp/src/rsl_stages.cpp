@@ -4,13 +4,11 @@
 #include <cmath>
 #include <sstream>
 
-#include "golden.hpp"
 #include "pcpg/math.hpp"
 #include "tempo.hpp"
 
 namespace pcpg::rsl {
 
-using detail::golden_section_min;
 using detail::resample;
 
 std::string fmt(double v, int precision) {
@@ -139,147 +137,33 @@ double round_waveform_error(const Pattern& pattern, const Normalization& norm, c
   const int nf = static_cast<int>(full.cols());
   const int A = static_cast<int>(active.size());
   const int cycles = std::max(1, std::min(max_cycles, static_cast<int>(std::floor(loop_length / period))));
-  Eigen::MatrixXd cycle(A, bins), ref(A, bins);
-  for (int a = 0; a < A; ++a)
-    for (int bin = 0; bin < bins; ++bin)
-      cycle(a, bin) = (pattern.evaluate(active[static_cast<size_t>(a)], kTwoPi * bin / bins) -
-                       norm.mean[active[static_cast<size_t>(a)]]) / norm.scale[active[static_cast<size_t>(a)]];
   // The reference cycle: the last periods of the demonstration averaged, which keeps its
-  // shape and averages out sensor noise and cycle-to-cycle jitter.
-  ref.setZero();
+  // shape and averages out sensor noise and cycle-to-cycle jitter; at the phases of
+  // pcpg::cycle_error's bins, in the signal's units.
+  Eigen::MatrixXd ref = Eigen::MatrixXd::Zero(bins, A);
   for (int m = 0; m < cycles; ++m)
     for (int bin = 0; bin < bins; ++bin) {
-      const double back = (m + 1) * period - period * bin / bins;  // seconds before the end
+      const double back = (m + 1) * period - period * (bin + 0.5) / bins;  // seconds before the end
       const double u = std::fmod(u_end - back + 8.0 * loop_length, loop_length);
       const double pos = u / loop_length * nf;
       const int i0 = static_cast<int>(std::floor(pos)) % nf, i1 = (i0 + 1) % nf;
       for (int a = 0; a < A; ++a) {
         const int c = active[static_cast<size_t>(a)];
-        ref(a, bin) += (full(c, i0) + (pos - std::floor(pos)) * (full(c, i1) - full(c, i0))) / cycles;
+        ref(bin, a) += (full(c, i0) + (pos - std::floor(pos)) * (full(c, i1) - full(c, i0))) / cycles;
       }
     }
-  Eigen::VectorXd var(A);
-  for (int a = 0; a < A; ++a) var[a] = std::max(1e-12, (ref.row(a).array() - ref.row(a).mean()).square().mean());
-  // The best shift on the bin grid first, then refined between the neighbouring bins: a
-  // shift quantised to 1/128 period alone costs up to 1.2 % per harmonic order (k pi / 128).
-  double best = 1e300;
-  int best_shift = 0;
-  Eigen::VectorXd e_sum = Eigen::VectorXd::Zero(A), err2(A);
-  for (int shift = 0; shift < bins; ++shift) {
-    err2.setZero();
-    for (int bin = 0; bin < bins; ++bin)
-      for (int a = 0; a < A; ++a) {
-        const double d = cycle(a, (bin + shift) % bins) - ref(a, bin);
-        err2[a] += d * d;
-      }
-    double total = 0.0;
-    for (int a = 0; a < A; ++a) total += weight[active[static_cast<size_t>(a)]] * err2[a] / var[a];
-    if (total < best) {
-      best = total;
-      best_shift = shift;
-      e_sum = (err2.array() / bins / var.array()).sqrt();
-    }
-  }
-  // Golden-section search over the shift (radians of the fundamental's phase).
-  auto shifted = [&](double shift, Eigen::VectorXd* e) {
-    e->setZero();
-    for (int a = 0; a < A; ++a) {
-      const int c = active[static_cast<size_t>(a)];
-      for (int bin = 0; bin < bins; ++bin) {
-        const double d = (pattern.evaluate(c, kTwoPi * bin / bins + shift) - norm.mean[c]) / norm.scale[c] - ref(a, bin);
-        (*e)[a] += d * d;
-      }
-    }
-    double total = 0.0;
-    for (int a = 0; a < A; ++a) total += weight[active[static_cast<size_t>(a)]] * (*e)[a] / var[a];
-    return total;
-  };
-  {
-    const double shift = golden_section_min([&](double sh) { return shifted(sh, &err2); },
-                                            kTwoPi * (best_shift - 1) / bins, kTwoPi * (best_shift + 1) / bins, 1e-9);
-    const double total = shifted(shift, &err2);
-    if (total < best) e_sum = (err2.array() / bins / var.array()).sqrt();
-  }
-  double sq = 0.0, weights = 0.0;
+  std::vector<double> w(static_cast<size_t>(A));
   for (int a = 0; a < A; ++a) {
     const int c = active[static_cast<size_t>(a)];
-    const double e = e_sum[a];
-    if (channel_error) (*channel_error)[static_cast<size_t>(c)] = e;
-    sq += weight[c] * e * e;
-    weights += weight[c];
+    ref.col(a) = ref.col(a) * norm.scale[c] + Eigen::VectorXd::Constant(bins, norm.mean[c]);
+    w[static_cast<size_t>(a)] = weight[c];
   }
-  return std::sqrt(sq / weights);
-}
-
-void splice_loop(const SignalView& s, const Normalization& norm, double period, double fs, const RslTuning& t,
-                 double* loop_start, double* loop_length) {
-  const double grid_dt = std::min(period / 64.0, 1.0 / fs);
-  const double Dc = s.duration();
-  const int ng = static_cast<int>(std::ceil(Dc / grid_dt)) + 1;
-  const Eigen::MatrixXd g = resample(s, norm, 0.0, Dc, ng);
-  const double h = Dc / ng;
-  // Periods that fit with the whole splice_range added; on a short recording, where one period
-  // is at least splice_short_share of it, the most whole periods that fit with the two grid
-  // points a seam is judged over at least: a recording of 4.06 periods loops four of them (the
-  // count with the range added, three, left a quarter of it unlearned while the waveform error
-  // and the Fourier fit see all of it). On a long one a seam judged over two points only is not
-  // worth the one period more.
-  const int allowed = static_cast<int>(std::floor(Dc / (period * (1.0 + t.splice_range))));
-  const int most = static_cast<int>(std::floor((Dc - 2.0 * h) / period));
-  const int periods = period >= t.splice_short_share * Dc ? std::max(allowed, most) : allowed;
-  const int quarter = std::max(2, static_cast<int>(std::lround(t.splice_seam_periods * period / h)));
-  int span = quarter;  // grid points the seam is judged over, for the window count at hand
-  auto seam_of = [&](int si, int li) {
-    double seam = 0.0;
-    for (int q = 0; q < span; ++q) seam += (g.col(si + q) - g.col(si + li + q)).squaredNorm();
-    return seam / span;
-  };
-  double best = 1e300;
-  int best_si = -1, best_li = 0, best_span = quarter;
-  *loop_start = 0.0;
-  *loop_length = std::max(1, periods) * period;
-  for (int n_p = std::max(2, periods); n_p >= std::max(2, periods - 1); --n_p) {
-    span = std::clamp(ng - 1 - static_cast<int>(std::lround(n_p * period / h)), 2, quarter);
-    // Prefer longer windows: they hold more of the demonstration (a loop of two of a
-    // recording's three periods leaves a third of it unlearned). A seam is weighed by the
-    // ratio of lengths to the power splice_coverage_power.
-    const double longer = std::pow(static_cast<double>(periods) / n_p, t.splice_coverage_power);
-    for (int li = static_cast<int>(std::floor(n_p * period * (1.0 - t.splice_range) / h)); li <= static_cast<int>(std::ceil(n_p * period * (1.0 + t.splice_range) / h)); ++li) {
-      // The seam decides the length only where it clearly prefers one: on a noisy recording
-      // every length has about the same seam, and the window's edge, 3 % off, would win by
-      // chance and set the period the oscillators learn (the loop's, not the signal's). A
-      // length 1 % off n T costs twice its seam; on a clean signal the true length's seam is
-      // near zero and wins regardless.
-      const double off = (li * h / (n_p * period) - 1.0) / t.splice_prior_scale;
-      const double prior = 1.0 + off * off;
-      for (int si = 0; si + li + span < ng; si += std::max(1, span / 4)) {
-        const double seam = seam_of(si, li) * longer * prior;
-        if (seam < best) {
-          best = seam;
-          best_si = si;
-          best_li = li;
-          best_span = span;
-        }
-      }
-    }
-  }
-  if (best_si >= 0) {
-    // The grid quantises the length to h (up to 1/64 period): a loop that long is off by a
-    // fraction of a period at every pass, and the oscillators lock to the loop instead of the
-    // signal (a frequency bias of that fraction over the number of periods). The seam is
-    // quadratic in the length near its minimum: take the vertex of the parabola through the
-    // best length and its two neighbours.
-    double offset = 0.0;
-    span = best_span;
-    if (best_li > 1 && best_si + best_li + 1 + span < ng) {
-      const double sm = seam_of(best_si, best_li - 1), s0 = seam_of(best_si, best_li),
-                   sp = seam_of(best_si, best_li + 1);
-      const double curvature = sm - 2.0 * s0 + sp;
-      if (curvature > 0.0) offset = std::clamp(0.5 * (sm - sp) / curvature, -0.5, 0.5);
-    }
-    *loop_start = best_si * h;
-    *loop_length = (best_li + offset) * h;
-  }
+  CycleFit fit;
+  if (!ok(cycle_error(pattern, ref, active, w, &fit))) return 1.0;
+  if (channel_error)
+    for (int a = 0; a < A; ++a)
+      (*channel_error)[static_cast<size_t>(active[static_cast<size_t>(a)])] = fit.channel_error[static_cast<size_t>(a)];
+  return fit.error;
 }
 
 std::vector<Peak> merge_and_prune(std::vector<Peak> peaks, double tolerance, double prune) {

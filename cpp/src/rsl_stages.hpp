@@ -5,6 +5,7 @@
 // One round:   schedule_round -> run_round -> read_oscillators -> channel_peaks ->
 //              find_fundamental (+ snap_to_loop) -> freeze_pattern -> evaluate_round ->
 //              resuggest -> (tempo check, tempo.hpp) -> decide -> splice_loop
+//              (pcpg/metrics.hpp)
 // At the end:  choose_kept_round.
 #pragma once
 
@@ -53,15 +54,6 @@ std::string carriers(const PeriodEstimate& e, const std::vector<std::string>& na
 // ---- Signal helpers ----------------------------------------------------------------------
 /// Sum over j of r_j exp(-i w t_j) on a uniform grid, scaled to an amplitude (2/n).
 Complex projection(const Eigen::Ref<const Eigen::VectorXd>& r, double w, double t0, double step);
-
-/// Splices the loop at a whole number of periods: among windows of about n periods (length
-/// within splice_range of n T, as the estimate of T is not exact) the one whose end continues
-/// best into its start, judged over splice_seam_periods after both (value and slope alike), or
-/// over what is left after n periods when a short recording has less (down to two grid points:
-/// a recording of 3.2 periods then loops three of them instead of two). fs: sampling rate (Hz).
-/// Sets loop_start and loop_length (s from the first sample).
-void splice_loop(const SignalView& s, const Normalization& norm, double period, double fs, const RslTuning& t,
-                 double* loop_start, double* loop_length);
 
 /// The period to splice the next loop at. The oscillators on a loop of length L can only lock to
 /// multiples of 2 pi / L, and the fundamental is snapped to n of them: splicing at the round's own
@@ -168,9 +160,9 @@ FrozenPattern freeze_pattern(const std::vector<std::vector<Peak>>& peaks, const 
 /// Waveform error (DESIGN.md) of a round: one cycle of the pattern against one period of the
 /// demonstration (the mean of its last `max_cycles` periods, at most as many as the loop holds,
 /// before the end of the round, at loop time u_end of the loop grid `full`, nf columns over
-/// loop_length) on the same phase grid, best circular shift (one shift for all channels, so
-/// their relative phases count), RMS over the standard deviation, channels weighted by their
-/// share of the motion; per channel into channel_error when given.
+/// loop_length) on `bins` phases, scored by pcpg::cycle_error (pcpg/metrics.hpp) with the
+/// channels weighted by their share of the motion (`weight`); per channel into channel_error
+/// (indexed by channel) when given.
 double round_waveform_error(const Pattern& pattern, const Normalization& norm, const std::vector<int>& active,
                             const Eigen::VectorXd& weight, const Eigen::MatrixXd& full, double loop_length,
                             double u_end, double period, int max_cycles, int bins, std::vector<double>* channel_error);

@@ -9,7 +9,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['AdaptiveFourier', 'AfsOptions', 'CoreError', 'History', 'Integrator', 'Learner', 'LearningGains', 'PATTERN_FORMAT_VERSION', 'Pattern', 'PatternGenerator', 'PeriodEstimate', 'PeriodOptions', 'Result', 'RslOptions', 'RslOutcome', 'RslRound', 'StopReason', 'compute_normalization', 'estimate_period', 'learn_rsl', 'make_afs_pattern', 'make_pattern', 'repeat_error']
+__all__: list[str] = ['AdaptiveFourier', 'AfsOptions', 'CoreError', 'CycleFit', 'History', 'Integrator', 'Learner', 'LearningGains', 'LoopWindow', 'PATTERN_FORMAT_VERSION', 'Pattern', 'PatternGenerator', 'PeriodEstimate', 'PeriodOptions', 'Result', 'RslOptions', 'RslOutcome', 'RslRound', 'SpliceOptions', 'StopReason', 'compute_normalization', 'cycle_error', 'estimate_period', 'learn_rsl', 'make_afs_pattern', 'make_pattern', 'repeat_error', 'splice_loop']
 class CoreError(ValueError):
     """A call into the core failed: result (a Result), operation, and detail (the core's message)."""
     result: Result
@@ -173,6 +173,16 @@ class LearningGains:
     @tau.setter
     def tau(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
+class CycleFit:
+    @property
+    def channel_error(self) -> list[float]:
+        ...
+    @property
+    def error(self) -> float:
+        ...
+    @property
+    def shift(self) -> float:
+        ...
 class History:
     @property
     def amplitude(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
@@ -251,6 +261,16 @@ class Learner:
         ...
     @property
     def y(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        ...
+class LoopWindow:
+    @property
+    def found(self) -> bool:
+        ...
+    @property
+    def length(self) -> float:
+        ...
+    @property
+    def start(self) -> float:
         ...
 class Pattern:
     @staticmethod
@@ -638,6 +658,40 @@ class RslOutcome:
     @property
     def status(self) -> Result:
         ...
+class SpliceOptions:
+    """How a loop is spliced (pcpg/metrics.hpp); the defaults are the core's"""
+    def __init__(self) -> None:
+        ...
+    @property
+    def coverage_power(self) -> float:
+        ...
+    @coverage_power.setter
+    def coverage_power(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def prior_scale(self) -> float:
+        ...
+    @prior_scale.setter
+    def prior_scale(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def range(self) -> float:
+        ...
+    @range.setter
+    def range(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def seam_periods(self) -> float:
+        ...
+    @seam_periods.setter
+    def seam_periods(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def short_share(self) -> float:
+        ...
+    @short_share.setter
+    def short_share(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
 class StopReason:
     """Why the rounds stopped (RslRound.stop of the last round; CONTINUE on the others)."""
     CONTINUE: typing.ClassVar[StopReason]
@@ -813,6 +867,8 @@ class AdaptiveFourier:
         ...
 def compute_normalization(times: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], values: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]", "flags.c_contiguous"]) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.bool], "[m, 1]"]]:
     ...
+def cycle_error(pattern: Pattern, reference: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, n]"], channels: collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex], weight: collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex] = ...) -> CycleFit:
+    ...
 def estimate_period(times: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], values: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]", "flags.c_contiguous"], options: PeriodOptions = ...) -> PeriodEstimate:
     ...
 def learn_rsl(times: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], values: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]", "flags.c_contiguous"], names: collections.abc.Sequence[str], options: RslOptions, progress: collections.abc.Callable[[int, float, float, float], bool] = None, provenance: str = '{}') -> RslOutcome:
@@ -823,4 +879,6 @@ def make_pattern(learner: Learner, names: collections.abc.Sequence[str], provena
     ...
 PATTERN_FORMAT_VERSION: int = 1
 def repeat_error(values: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]", "flags.c_contiguous"], lag: typing.SupportsInt | typing.SupportsIndex, weight: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], variance: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]) -> list[float]:
+    ...
+def splice_loop(times: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], values: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]", "flags.c_contiguous"], mean: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], scale: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], period: typing.SupportsFloat | typing.SupportsIndex, rate: typing.SupportsFloat | typing.SupportsIndex, options: SpliceOptions = ...) -> LoopWindow:
     ...

@@ -211,7 +211,8 @@ def cycle_error(pattern, reference, channels=None) -> float:
     shift for all channels, found on a grid of 4 bins shifts and refined between the neighbours
     of the best), and the result is the RMS difference over the RMS deviation of the reference,
     summed over channels; constant reference channels are left out. For one channel this is
-    RMS(pattern - reference) / std(reference).
+    RMS(pattern - reference) / std(reference). Computed by the C++ core (``pcpg::cycle_error``,
+    ``pcpg/metrics.hpp``), the same function the learner scores its rounds with.
     """
     ref = np.asarray(reference, dtype=float)
     if ref.ndim == 1:
@@ -219,31 +220,7 @@ def cycle_error(pattern, reference, channels=None) -> float:
     cols = list(range(len(pattern.channel_names))) if channels is None else [int(c) for c in channels]
     if ref.ndim != 2 or ref.shape[1] != len(cols) or ref.shape[0] < 4:
         raise LearningError(f"the reference cycle must have shape (bins >= 4, {len(cols)}), got {ref.shape}")
-    bins = ref.shape[0]
-    u = (np.arange(bins) + 0.5) / bins
-    dev = ref - ref.mean(axis=0)
-    var = np.mean(dev**2, axis=0)
-    moving = var > 1e-12 * max(1.0, float(np.max(np.abs(ref))) ** 2)
-    if not moving.any():
-        return 0.0
-    ref, var = ref[:, moving], var[moving]
-    picked = np.asarray(cols)[moving]
-
-    def cost(shift):
-        cyc = pattern.evaluate(2 * np.pi * u + shift)[:, picked]
-        return float(np.sum(np.mean((cyc - ref) ** 2, axis=0)))
-
-    from scipy.optimize import minimize_scalar
-
-    # The grid of shifts from one evaluation of the cycle at 4 bins phases: the phase of bin i
-    # shifted by m / (4 bins) of a period is point 4 i + 2 + m of that fine cycle.
-    n = 4 * bins
-    fine_cycle = pattern.evaluate(2 * np.pi * np.arange(n) / n)[:, picked]
-    index = (4 * np.arange(bins)[None, :] + 2 + np.arange(n)[:, None]) % n  # (shift, bin)
-    costs = np.sum(np.mean((fine_cycle[index] - ref[None, :, :]) ** 2, axis=1), axis=1)
-    i = int(np.argmin(costs))
-    step = 2 * np.pi / n  # refined between the neighbours of the best grid shift
-    fine = minimize_scalar(cost, bounds=(i * step - step, i * step + step), method="bounded",
-                           options={"xatol": 1e-9})
-    best = min(float(costs[i]), float(fine.fun))
-    return float(np.sqrt(best / np.sum(var)))
+    try:
+        return float(_core.cycle_error(pattern._core, ref, cols).error)
+    except _core.CoreError as exc:
+        raise LearningError(f"cycle_error: {exc.detail}") from None

@@ -93,59 +93,7 @@ TEST(SnapToLoop, AFundamentalNearNPeriodsOfTheLoopIsExactlyN) {
   EXPECT_EQ(rsl::snap_to_loop(0.0, L, 0.2), 0.0);
 }
 
-// ---- splice_loop ----------------------------------------------------------------------------
-
-TEST(SpliceLoop, LoopsAWholeNumberOfPeriods) {
-  const double T = 0.8;
-  const Signal s = make(4.3 * T, 100.0, 2, [&](double t, int c) {
-    return std::sin(kTwoPi * t / T + c) + 0.3 * std::sin(2 * kTwoPi * t / T);
-  });
-  const pcpg::Normalization norm = pcpg::compute_normalization(s.view());
-  double start = -1.0, length = -1.0;
-  rsl::splice_loop(s.view(), norm, T * 1.01, 100.0, pcpg::RslTuning{}, &start, &length);  // estimate 1 % off
-  const double periods = length / T;
-  EXPECT_NEAR(periods, std::round(periods), 0.01 * std::round(periods));
-  EXPECT_GE(std::round(periods), 3.0);
-  EXPECT_GE(start, 0.0);
-  EXPECT_LE(start + length, s.view().duration() + 1e-9);
-}
-
-TEST(SpliceLoop, HoldsTheMostWholePeriodsThatFit) {
-  // 4.1 periods (124 samples) with the estimate 0.5 % long: four periods fit (4.08 of the estimate), and the
-  // loop may hold them, which the count with the whole splice range (3 %) did not allow. On a
-  // clean signal every seam is near zero and the grid's quantisation of the length decides
-  // between three and four periods; a strong preference for the longer loop shows that four
-  // are a candidate, and at the default power a seam clearly better decides (next test).
-  const double T = 1.0;
-  const Signal s = make(4.134 * T, 30.0, 2, [&](double t, int c) {
-    return std::sin(kTwoPi * t / T + c) + 0.4 * std::sin(2 * kTwoPi * t / T + 1.0);
-  });
-  const pcpg::Normalization norm = pcpg::compute_normalization(s.view());
-  double start = -1.0, length = -1.0;
-  pcpg::RslTuning tune;
-  tune.splice_coverage_power = 40.0;
-  rsl::splice_loop(s.view(), norm, T * 1.005, 30.0, tune, &start, &length);
-  EXPECT_NEAR(length / T, 4.0, 0.04);
-  EXPECT_GE(start, 0.0);
-  EXPECT_LE(start + length, s.view().duration() + 1e-9);
-}
-
-TEST(SpliceLoop, OneFewerPeriodOnlyForAMuchBetterSeam) {
-  // 3.5 periods whose level jumps by 0.3 after the first period: a loop of three periods
-  // (0 .. 3 T) carries the jump into its seam, one of two periods after the jump has none and
-  // wins; on the clean signal every seam is as good and the loop keeps three periods.
-  const double T = 1.0;
-  const auto wave = [&](double t, int) { return std::sin(kTwoPi * t / T) + 0.3 * std::sin(3 * kTwoPi * t / T); };
-  const Signal clean = make(3.5 * T, 50.0, 1, wave);
-  const Signal stepped = make(3.5 * T, 50.0, 1, [&](double t, int c) { return wave(t, c) + (t > 1.2 * T ? 0.3 : 0.0); });
-  double start = -1.0, length = -1.0;
-  pcpg::RslTuning tune;
-  rsl::splice_loop(clean.view(), pcpg::compute_normalization(clean.view()), T, 50.0, tune, &start, &length);
-  EXPECT_NEAR(length / T, 3.0, 0.03);
-  rsl::splice_loop(stepped.view(), pcpg::compute_normalization(stepped.view()), T, 50.0, tune, &start, &length);
-  EXPECT_NEAR(length / T, 2.0, 0.02);
-  EXPECT_GE(start, 1.2 * T - 0.05);
-}
+// ---- splice_period (the splice itself: pcpg::splice_loop, test_metrics.cpp) -------------------
 
 TEST(SplicePeriod, TheRecordingsOwnPeriodAnchorsTheLoop) {
   // Within 3 % of the estimate, of its multiple or of its fraction: that, not the round's.

@@ -24,6 +24,8 @@
 #include <vector>
 
 #include "pcpg/batch.hpp"
+#include "pcpg/pattern.hpp"
+#include "pcpg/result.hpp"
 
 namespace pcpg {
 
@@ -93,5 +95,83 @@ PeriodEstimate estimate_period(const SignalView& signal, const PeriodOptions& op
 /// sample-major. Empty when lag is not in [1, samples) or sum_c weight_c variance_c <= 0.
 std::vector<double> repeat_error(const double* values, int samples, int channels, int lag, const double* weight,
                                  const double* variance);
+
+/// What cycle_error found.
+struct CycleFit {
+  /// sqrt(sum_c w_c e_c^2 / sum_c w_c) over the judged channels (moving, w_c > 0); 0 when none is.
+  double error = 0.0;
+  /// The best shift (rad of the pattern's phase): reference bin i is compared with the pattern at
+  /// 2 pi (i + 0.5) / bins + shift.
+  double shift = 0.0;
+  /// Per reference column: e_c = RMS(pattern - reference) / RMS deviation of the reference, at
+  /// the best shift; 0 for a column that is not judged (constant, or weight 0).
+  std::vector<double> channel_error;
+};
+
+/// Points of the grid of shifts per bin of the reference (cycle_error).
+constexpr int kCycleShiftsPerBin = 4;
+
+/// One cycle of `pattern` against a reference cycle, at the best circular shift: the waveform
+/// error (DESIGN.md, "Measuring how well a pattern was learned") that the learner scores its
+/// rounds by and pcpg.metrics.waveform_error judges every method by.
+///
+/// `reference` (bins x K, bins >= 4) holds the reference at the phases 2 pi (i + 0.5) / bins,
+/// i = 0 .. bins - 1 of one period, in the pattern's units, column k for the pattern's channel
+/// channels[k]. One shift for all channels (so their relative phases count) minimises
+/// cost(s) = sum_k w_k err2_k(s) / var_k, where err2_k is the mean squared difference of the
+/// pattern at 2 pi (i + 0.5) / bins + s from the reference and var_k the reference's own
+/// variance over the cycle; it is found on a grid of kCycleShiftsPerBin * bins shifts and refined
+/// by golden section between the neighbours of the best. Each channel's error is
+/// e_k = sqrt(err2_k / var_k) and the error sqrt(sum_k w_k e_k^2 / sum_k w_k): without `weight`
+/// (empty) w_k = var_k, which gives sqrt(sum_k err2_k / sum_k var_k), every joint counting by how
+/// much it moves in its own units; the learner passes each channel's share of the motion. A
+/// column whose variance is at most 1e-12 max(1, max |reference_k|)^2 (constant) is left out, as
+/// is one of weight 0. Allocates; not for a real-time loop. InvalidArgument (message says what)
+/// for fewer than 4 bins, a channel index outside the pattern, a weight per column missing,
+/// negative or non-finite, or a non-finite reference.
+Result cycle_error(const Pattern& pattern, const Eigen::Ref<const Eigen::MatrixXd>& reference,
+                   const std::vector<int>& channels, const std::vector<double>& weight, CycleFit* out,
+                   std::string* message = nullptr);
+
+/// How the loop of a recording is spliced (splice_loop). The defaults are the values every
+/// benchmark was measured with.
+struct SpliceOptions {
+  /// Loop lengths within this (relative) of n periods are tried ...
+  double range = 0.03;
+  /// ... each penalised by 1 + (deviation / prior_scale)^2.
+  double prior_scale = 0.01;
+  /// The seam is judged over this many periods after both ends.
+  double seam_periods = 0.25;
+  /// A recording in which one period is at least this share loops the most whole periods that
+  /// fit (the seam then judged over what is left, down to two grid points); a longer one the
+  /// periods that fit with the whole range added.
+  double short_share = 0.1;
+  /// The loop holds the most whole periods that fit in the recording, or one fewer when its
+  /// seam is better by more than (most / fewer) to this power: a period left out of a 3-4 period
+  /// recording is a quarter or a third of it (at power 2 the seam chose two of 3.1 periods on a
+  /// Kinect take, waveform error 1.10 over the whole recording against 0.44 with three).
+  double coverage_power = 4.0;
+};
+
+/// A window of a recording replayed as a loop (s from its first sample).
+struct LoopWindow {
+  bool found = false;  ///< a window of at least two periods was found
+  double start = 0.0;
+  /// Without a window: the periods that fit (at least one) from the first sample.
+  double length = 0.0;
+};
+
+/// Splices a recording's loop at a whole number of periods: among windows of about n periods
+/// (length within `range` of n T, as an estimate of T is not exact; n the periods that fit, or one
+/// fewer) the one whose end continues best into its start, judged in the normalised units of
+/// `norm` over seam_periods after both ends (value and slope alike), or over what is left after n
+/// periods when a short recording has less (down to two grid points). The recording is read on a
+/// grid of min(period / 64, 1 / rate) (rate: its mean sampling rate, Hz); the length is refined
+/// below that grid by the vertex of a parabola through the seams of the best length and its
+/// neighbours. The learner splices every round's loop with it, the AFS baseline its second stage.
+/// Allocates. Not found (start 0, length 0) for a signal validate() refuses, a period or rate that
+/// is not finite and > 0, or a normalisation of the wrong size.
+LoopWindow splice_loop(const SignalView& signal, const Normalization& norm, double period, double rate,
+                       const SpliceOptions& options = {});
 
 }  // namespace pcpg

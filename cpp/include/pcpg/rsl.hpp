@@ -121,22 +121,8 @@ struct RslTuning {
   /// (confirm_fundamental).
   bool final_round = true;
   // ---- Splicing the loop ----------------------------------------------------------------
-  /// Loop lengths within this (relative) of n periods are tried ...
-  double splice_range = 0.03;
-  /// ... each penalised by 1 + (deviation / splice_prior_scale)^2.
-  double splice_prior_scale = 0.01;
-  /// The seam is judged over this many periods after both ends.
-  double splice_seam_periods = 0.25;
-  /// A recording in which one period is at least this share loops the most whole periods that
-  /// fit (the seam then judged over what is left, down to two grid points); a longer one the
-  /// periods that fit with the whole splice_range added.
-  double splice_short_share = 0.1;
-  /// The loop holds the most whole periods that fit in the recording, or one fewer when its
-  /// seam is better by more than (most / fewer) to this power: the loop is what the oscillators
-  /// learn, and a period left out of a 3-4 period recording is a quarter or a third of it (at
-  /// power 2 the seam chose two of 3.1 periods on a Kinect take, waveform error 1.10 over the
-  /// whole recording against 0.44 with three).
-  double splice_coverage_power = 4.0;
+  /// How each round's loop is spliced (pcpg::splice_loop, pcpg/metrics.hpp).
+  SpliceOptions splice;
   /// The loop of the next round is spliced at the recording's own period (the estimate, or its
   /// multiple or fraction) when the round's period is within this (relative) of it; see
   /// rsl::splice_period.
