@@ -254,3 +254,20 @@ def test_an_option_passed_as_a_keyword_says_where_it_goes():
         pcpg.learn(t, x, max_rounds=2)
     with pytest.raises(TypeError, match="unexpected keyword argument 'bogus'"):
         pcpg.learn(t, x, bogus=2)
+
+
+def test_afs_loops_whole_periods_by_the_cores_splice(learned):
+    """The AFS's second stage loops the core's splice (pcpg::splice_loop, the learner's): whole
+    periods, within 1 % of n of them, inside the recording; the bound splice finds whole periods
+    of a clean signal and no window in one that holds fewer than two."""
+    t, x = _three_harmonics()
+    start, length = learned["afs"].options["loop"]
+    periods = length / (2 * np.pi / W)
+    assert 2 <= round(periods) and abs(periods / round(periods) - 1) < 0.012
+    assert start >= 0 and start + length <= t[-1] - t[0] + 1e-9
+    x = np.ascontiguousarray(x)
+    mean, scale, _ = _core.compute_normalization(t, x)
+    window = _core.splice_loop(t, x, mean, scale, 2 * np.pi / W, 30.0)
+    n = window.length / (2 * np.pi / W)
+    assert window.found and round(n) >= 2 and abs(n - round(n)) < 0.01
+    assert not _core.splice_loop(t, x, mean, scale, 12.0, 30.0).found  # 20 s hold 1.7 periods of 12 s

@@ -42,32 +42,16 @@ __all__ = ["estimate_period", "fit_fourier", "learn_afs", "learn_fourier"]
 # ---------------------------------------------------------------------------------------------
 # AFS
 # ---------------------------------------------------------------------------------------------
-def _best_splice(t, x, scale, period):
-    """Window [start, start + length] (s from the first sample) of about a whole number of periods
-    with the smallest seam: the recording over a quarter period after the start and after the end
-    of the window agree best (start on the sample grid, length within +-1 % of n periods)."""
-    duration = t[-1] - t[0]
-    n = int(math.floor(duration / period)) - 1
-    if n < 2:
-        return 0.0, 0.0
-    z = (x - x.mean(axis=0)) / scale
-    tt = t - t[0]
-    u = np.linspace(0.0, 0.25 * period, 16)
-    lengths = n * period * (1.0 + np.linspace(-0.01, 0.01, 81))
-    best = (np.inf, 0.0, 0.0)
-    for length in lengths:
-        starts = tt[tt + length + u[-1] <= duration]
-        if starts.size == 0:
-            continue
-        a = (starts[:, None] + u[None, :]).ravel()
-        cost = np.zeros(starts.size)
-        for c in range(z.shape[1]):
-            d = np.interp(a, tt, z[:, c]) - np.interp(a + length, tt, z[:, c])
-            cost += np.sum(d.reshape(starts.size, u.size) ** 2, axis=1)
-        i = int(np.argmin(cost))
-        if cost[i] < best[0]:
-            best = (float(cost[i]), float(starts[i]), float(length))
-    return best[1], best[2]
+def _afs_splice_options():
+    """The AFS's window: the core's splice (``pcpg::splice_loop``, the learner's) with the AFS's
+    own search, lengths within 1 % of n periods, judged by the seam alone (no prior towards n
+    periods, no preference for the longer of n and n - 1)."""
+    options = _core.SpliceOptions()
+    options.range, options.prior_scale, options.coverage_power = 0.01, math.inf, 0.0
+    return options
+
+
+_AFS_SPLICE = _afs_splice_options()
 
 
 def learn_afs(t, x, names, mean, scale, ref, opts: AfsOptions, record: dict, progress, source):
@@ -120,10 +104,13 @@ def learn_afs(t, x, names, mean, scale, ref, opts: AfsOptions, record: dict, pro
         # 2. a window of whole learned periods with the smallest seam
         tail = h.frequency[h.time >= 0.75 * h.time[-1], 0] if h.time.size else np.array([afs.frequency])
         w_est = float(np.mean(tail)) if tail.size else afs.frequency
-        if w_est > 0 and 2 * np.pi / w_est <= full:
-            start, length = _best_splice(t, x, scale, 2 * np.pi / w_est)
-            if length > 0:
-                loop = [start, length]
+        # Spliced only when the recording holds three learned periods: on a shorter one a period
+        # learned wrong in stage 1 (0.87 s of a 0.63 s wave on a 2.6 s Kinect take) would be locked
+        # into a two-period loop, while the whole recording lets the AFS recover.
+        if w_est > 0 and 3 * 2 * np.pi / w_est <= full:
+            window = _core.splice_loop(t, x, mean, scale, 2 * np.pi / w_est, (t.size - 1) / full, _AFS_SPLICE)
+            if window.found:
+                loop = [window.start, window.length]
     # 3. the rest on that loop; over the last tail_fraction the state is averaged (the frequency
     # and the coefficients jitter with noise in the signal; the phase is locked, so the
     # coefficients, which live in the oscillator's phase, average to the waveform)
