@@ -121,3 +121,13 @@ def test_the_real_recordings_table_is_the_measured_one():
     head = source.split("\n\n")[0].strip().splitlines()
     assert block.group(1).strip().splitlines() == head, (
         "the README's real-recordings table differs from benchmarks/results/bench_real.md: copy it")
+
+
+def test_the_recording_variants_table_is_the_measured_one():
+    """The README's table of recording variants is benchmarks/results/bench_variants.md."""
+    text = README.read_text(encoding="utf-8")
+    block = re.search(r"<!-- bench_variants:.*?-->\n(.*?)<!-- /bench_variants -->", text, re.S)
+    assert block, "the README has no bench_variants block"
+    source = (ROOT / "benchmarks" / "results" / "bench_variants.md").read_text(encoding="utf-8")
+    assert block.group(1).strip().splitlines() == source.strip().splitlines(), (
+        "the README's variants table differs from benchmarks/results/bench_variants.md: copy it")
