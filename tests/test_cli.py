@@ -435,7 +435,7 @@ def test_progress_off_a_terminal_prints_a_line_per_round():
 
 
 def test_rounds_table_marks_the_kept_round():
-    from pcpg.cli import rounds_table
+    from pcpg.rounds import rounds_table
 
     rounds = [{"round": 0, "oscillators": [8, 8], "frequencies": [[1, 2, 3], [1]], "fundamental": 2 * np.pi,
                "error": 0.3, "decision": "next round"},
@@ -453,7 +453,7 @@ def test_rounds_table_marks_the_kept_round():
 
 
 def test_rounds_table_full_wraps_long_decisions_under_their_column():
-    from pcpg.cli import rounds_table
+    from pcpg.rounds import rounds_table
 
     decision = ("next round: fundamental moved to 1.82 Hz; error 0.0763 above tolerance; 9 oscillator(s) "
                 "suggested where the residual holds energy; loop spliced at a whole number of periods")
@@ -480,7 +480,7 @@ LONG_DECISIONS = [
 
 @pytest.mark.parametrize("width", [60, 80, 100, 160])
 def test_rounds_table_gives_each_round_one_line_that_fits_and_the_legend_once(width):
-    from pcpg.cli import rounds_table
+    from pcpg.rounds import rounds_table
 
     rounds = [{"round": k, "oscillators": [5, 5, 4, 4, 3, 3, 2, 1], "frequencies": [[1, 2, 3]] * 8,
                "fundamental": 11.4177, "error": 0.08, "loop_error": 0.019, "decision": d, "best": k == 1}
@@ -500,7 +500,7 @@ def test_rounds_table_gives_each_round_one_line_that_fits_and_the_legend_once(wi
 
 
 def test_short_decisions_keep_every_number():
-    from pcpg.cli import short_decision
+    from pcpg.rounds import short_decision
 
     text = short_decision(LONG_DECISIONS[0])
     assert text == "next: estimate 1.817 Hz, above tol., +9 suggested, 4 retuned, steady beat, spliced"
@@ -509,6 +509,10 @@ def test_short_decisions_keep_every_number():
     drift = short_decision("next round: tempo drifts (phase up to 0.71 rad off a steady beat): demonstration "
                            "resampled to its mean tempo; loop spliced at a whole number of periods")
     assert drift == "next: tempo drift 0.71 rad: resampled, spliced"
+    raised = short_decision("next round: the oscillators' 0.6124 Hz taken 3 times faster (the demonstration "
+                            "repeats as well a third of that period later); first estimate of the fundamental "
+                            "1.837 Hz; error 0.235 above tolerance")
+    assert raised == "next: 0.6124 Hz x3, estimate 1.837 Hz, above tol."
     assert short_decision("something new") == "something new"  # an unknown decision passes unchanged
 
 

@@ -1296,7 +1296,7 @@ def write_report(directory, *, demonstration=None, learn_result=None, pattern=No
             "Bottom: the waveform error of each round's frozen pattern over one cycle, the oscillators kept "
             "and the fundamental found."))
         if learn_result.rounds:
-            from .cli import rounds_table
+            from .rounds import rounds_table
 
             sections.append("<pre>" + html.escape(rounds_table(learn_result.rounds, width=118, full=True)) + "</pre>")
     if "tracking" in figures:
