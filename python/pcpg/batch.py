@@ -317,7 +317,7 @@ def _pattern_names(recordings: Sequence[Path]) -> dict[Path, Path]:
 
 
 def _options_key(load_options: dict, learn_options: dict) -> str:
-    from . import __version__
+    from ._version import __version__
 
     text = json.dumps({"load": load_options, "learn": learn_options, "pcpg": __version__}, sort_keys=True,
                       default=str)

@@ -1012,7 +1012,7 @@ exit codes: 0 success, 1 a problem with the input (the message says which), 2 wr
 
 def _version_text() -> str:
     try:
-        from . import __version__
+        from ._version import __version__
     except ImportError:  # the C++ core is missing; the version still is known
         __version__ = "unknown"
     return f"{_PROG} {__version__}"

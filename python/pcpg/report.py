@@ -1072,7 +1072,7 @@ def _files_html(d: Path) -> str:
 
 
 def _page(title: str, lead: str, body: str) -> str:
-    from . import __version__
+    from ._version import __version__
 
     stamp = time.strftime("%Y-%m-%d %H:%M")
     return f"""<!DOCTYPE html>
