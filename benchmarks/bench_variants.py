@@ -1,6 +1,6 @@
 """Variants of the shared real recordings: faster and slower takes, other frame rates, noisier
-sensors. Each trustworthy recording of ../shared/demos (reference_periods.json: acf_peak >= 0.45
-and >= 2 periods) is changed before cleaning, as another person, camera or mocap rig would give it,
+sensors. Each trustworthy recording of ../shared/demos (reference_periods.json, by bench_real's rule:
+acf_peak >= 0.45 and >= 2 periods) is changed before cleaning, as another person, camera or mocap rig would give it,
 and learned by each method; a period within 5 % of the reference (scaled by the speed) counts.
 
 - ``speed0.7``, ``speed1.4``: the same motion 0.7 or 1.4 times as fast (timestamps scaled);
@@ -27,11 +27,11 @@ from pathlib import Path
 import numpy as np
 
 import pcpg
+from bench_real import WITHIN, trustworthy  # the same trust rule and tolerance as bench_real (this folder)
 from pcpg.loaders import load_points, points_to_demonstration
 
 ROOT = Path(__file__).resolve().parents[1]
 KINDS = ("speed0.7", "speed1.4", "rate60", "rate120", "noise1", "noise2", "noise3")
-WITHIN = 0.05
 SHOULDER_WIDTH_CM = 36.0
 
 
@@ -61,7 +61,7 @@ def variant(rec, kind: str, rng: np.random.Generator):
 def evaluate(shared: Path, methods, kinds, progress=None):
     demos = shared / "demos"
     refs = json.loads((demos / "reference_periods.json").read_text())["recordings"]
-    names = [n for n, r in sorted(refs.items()) if r["acf_peak"] >= 0.45 and r["periods_in_clip"] >= 2]
+    names = [n for n, r in sorted(refs.items()) if trustworthy(r)]
     rows = []
     for i, name in enumerate(names):
         rec = load_points(demos / name)

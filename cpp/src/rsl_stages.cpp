@@ -11,6 +11,16 @@ namespace pcpg::rsl {
 
 using detail::resample;
 
+namespace {
+/// The integer k nearest `ratio` (of a frequency to a fundamental), and whether the ratio lies
+/// within find_fundamental's integer tolerance of it: min(max_integer_deviation, tolerance k).
+bool near_integer(double ratio, double tolerance, const RslTuning& t, long* k) {
+  *k = std::lround(ratio);
+  return std::abs(ratio - static_cast<double>(*k)) <=
+         std::min(t.max_integer_deviation, tolerance * static_cast<double>(*k));
+}
+}  // namespace
+
 std::string fmt(double v, int precision) {
   std::ostringstream os;
   os.precision(precision);
@@ -83,12 +93,11 @@ double find_fundamental(std::vector<std::vector<Peak>>& peaks, const Eigen::Vect
     candidates.swap(distinct);
   }
   auto ratio_ok = [&](double w, double f, int* k_out) {
-    const double ratio = w / f;
-    const long k = std::lround(ratio);
+    long k = 0;
+    const bool near = near_integer(w / f, tolerance, t, &k);
     if (k < 1 || k * f > ceiling * (1.0 + tolerance)) return false;
-    const double allowed = std::min(t.max_integer_deviation, tolerance * static_cast<double>(k));
     *k_out = static_cast<int>(k);
-    return std::abs(ratio - static_cast<double>(k)) <= allowed;
+    return near;
   };
   // Every kept component should be explained (95 % of the energy); while oscillators are still
   // converging, accept the largest frequency that explains 80 % and leave the rest to the
@@ -135,11 +144,8 @@ int shorter_period_factor(const SignalView& s, const Normalization& norm, const 
                           const Eigen::VectorXd& weight, double wf, double w_estimate, double tolerance,
                           const RslTuning& t) {
   if (!(wf > 0.0) || !(w_estimate > 0.0)) return 1;
-  const double ratio = w_estimate / wf;
-  const long k = std::lround(ratio);
-  if (k < 2 || k > t.subharmonic_factors ||
-      std::abs(ratio - static_cast<double>(k)) > std::min(t.max_integer_deviation, tolerance * static_cast<double>(k)))
-    return 1;
+  long k = 0;
+  if (!near_integer(w_estimate / wf, tolerance, t, &k) || k < 2 || k > t.subharmonic_factors) return 1;
   const double D = s.duration();
   const double period = kTwoPi / wf;
   const double at_period = detail::periodicity(s, norm, active, weight, wf);

@@ -36,6 +36,8 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Sequence, TextIO
 
+from .errors import one_line
+
 __all__ = ["learn_batch", "BatchReport", "BatchItem", "RECORDING_SUFFIXES"]
 
 #: File name endings taken as recordings when no ``pattern`` is given (case-insensitive).
@@ -152,7 +154,7 @@ class BatchReport:
             note = i.reason if i.status == FAILED else (f"= {i.duplicate_of}" if i.duplicate_of else "")
             rows.append([i.recording, i.status, _fmt(i.fundamental_hz, "{:.3f}"), _fmt(i.joints, "{}"),
                          _fmt(i.components, "{}"), _fmt(i.error, "{:.3f}"), _fmt(i.learn_time_s, "{:.1f}"),
-                         _one_line(note)[:100]])
+                         one_line(note)[:100]])
         widths = [max(len(h), *(len(r[k]) for r in rows)) if rows else len(h) for k, h in enumerate(head)]
         left = {0, 1, 7}
         fmt = lambda cells: "  ".join(c.ljust(widths[k]) if k in left else c.rjust(widths[k])
@@ -173,10 +175,6 @@ class BatchReport:
 
 def _fmt(value, spec: str) -> str:
     return "" if value is None else spec.format(value)
-
-
-def _one_line(text: str) -> str:
-    return "; ".join(s.strip() for s in str(text).splitlines() if s.strip())
 
 
 # ---------------------------------------------------------------------------------------------
@@ -220,10 +218,10 @@ def learn_recording(name: str, data: bytes, load_options: dict, learn_options: d
         return _timed_out(timeout, time.perf_counter() - started)
     except PcpgError as exc:
         reason = str(exc).replace(path, name) if "path" in locals() else str(exc)
-        return {"status": FAILED, "reason": _one_line(reason), "retry": False,
+        return {"status": FAILED, "reason": one_line(reason), "retry": False,
                 "learn_time_s": time.perf_counter() - started}
     except Exception as exc:  # a bug or the machine, not the data: retried on the next run
-        return {"status": FAILED, "reason": f"{type(exc).__name__}: {_one_line(exc)}", "retry": True,
+        return {"status": FAILED, "reason": f"{type(exc).__name__}: {one_line(exc)}", "retry": True,
                 "learn_time_s": time.perf_counter() - started}
     if timeout is not None and time.perf_counter() - started > timeout:  # a method without progress reports
         return _timed_out(timeout, time.perf_counter() - started)
@@ -381,7 +379,7 @@ class _Bar:
         else:
             what = item.reason if item.status == FAILED else (
                 f"{item.fundamental_hz:.3f} Hz" if item.fundamental_hz is not None else "")
-            self.stream.write(f"{line}  {item.recording}: {item.status}{': ' + _one_line(what)[:80] if what else ''}\n")
+            self.stream.write(f"{line}  {item.recording}: {item.status}{': ' + one_line(what)[:80] if what else ''}\n")
         self.stream.flush()
 
     def close(self) -> None:
@@ -569,7 +567,7 @@ def learn_batch(directory, output_dir, *, method: str | None = None, options: An
         try:
             sha, content = _sha256(directory / rel)
         except InputFileError as exc:  # not a regular file, or too large: the data, not the machine
-            items[rel] = BatchItem(str(rel), FAILED, "", reason=_one_line(exc), retry=False)
+            items[rel] = BatchItem(str(rel), FAILED, "", reason=one_line(exc), retry=False)
             continue
         except OSError as exc:
             items[rel] = BatchItem(str(rel), FAILED, "", reason=f"cannot read: {exc.strerror or exc}", retry=True)
@@ -693,7 +691,7 @@ def _results(futures: dict, timeout: float | None, n_workers: int, submitted: fl
             try:
                 out = f.result()
             except Exception as exc:  # the worker died or the task could not run
-                out = {"status": FAILED, "reason": f"{type(exc).__name__}: {_one_line(exc)}", "retry": True}
+                out = {"status": FAILED, "reason": f"{type(exc).__name__}: {one_line(exc)}", "retry": True}
             f.release()
             yield f, out
 

@@ -31,7 +31,8 @@ import traceback
 from pathlib import Path
 from typing import Callable, Iterable, Iterator, Sequence, TextIO
 
-from .rounds import _finite, _one_line, rounds_table
+from .errors import one_line
+from .rounds import _finite, rounds_table
 
 __all__ = ["main", "build_parser", "Progress", "EXIT_OK", "EXIT_FAILURE", "EXIT_USAGE"]
 
@@ -607,7 +608,7 @@ def _failure_report(report_dir: Path, demo, reason: str, args, console: Console)
     except Exception as exc:  # noqa: BLE001 - the learning error is the one to report
         if console.verbose:
             traceback.print_exc(file=console.err)
-        console.info(f"{_PROG} learn: the report could not be written: {type(exc).__name__}: {_one_line(str(exc))}")
+        console.info(f"{_PROG} learn: the report could not be written: {type(exc).__name__}: {one_line(str(exc), 'failed')}")
         return
     console.result(f"report: {report_dir / html.name} (why learning failed)")
 
@@ -676,14 +677,14 @@ def cmd_inspect(args, console: Console) -> int:
     p = s["provenance"]
     src = p["source"] or {}
     lines.append("")
-    lines.append(f"learned by   {_one_line(p['method'] or 'unknown')}"
-                 + (f" (pcpg {_one_line(p['pcpg_version'])})" if p["pcpg_version"] else ""))
+    lines.append(f"learned by   {one_line(p['method'] or 'unknown', 'failed')}"
+                 + (f" (pcpg {one_line(p['pcpg_version'], 'failed')})" if p["pcpg_version"] else ""))
     if isinstance(src, dict) and src:
         where = src.get("path") or src.get("name") or "?"
-        fmt = f" ({_one_line(src['format'])})" if src.get("format") else ""
-        lines.append(f"from         {_one_line(where)}{fmt}")
+        fmt = f" ({one_line(src['format'], 'failed')})" if src.get("format") else ""
+        lines.append(f"from         {one_line(where, 'failed')}{fmt}")
     elif src:  # free-form: "recorded by hand"
-        lines.append(f"from         {_one_line(src)}")
+        lines.append(f"from         {one_line(src, 'failed')}")
     if p["rounds"]:
         err = p["final_error"]
         kept = f", pattern from round {p['best_round']}" if p["best_round"] is not None else ""
@@ -1217,7 +1218,7 @@ def run_batch(args) -> int:
                              pattern=args.pattern, load_options=load, progress=verbosity >= 0 and sys.stderr,
                              timeout=getattr(args, "timeout", DEFAULT_TIMEOUT), options=options)
     except (PcpgError, OSError) as exc:
-        print(f"pcpg learn-batch: error: {cli_message(_one_line(exc))}", file=sys.stderr, flush=True)
+        print(f"pcpg learn-batch: error: {cli_message(one_line(exc, 'failed'))}", file=sys.stderr, flush=True)
         return 1
     except KeyboardInterrupt:
         print("\npcpg learn-batch: interrupted", file=sys.stderr, flush=True)
@@ -1262,7 +1263,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         kind = "" if isinstance(exc, (PcpgError, _UserError)) else f"{type(exc).__name__}: "
         if args.command in ("learn", "learn-batch"):
             message = cli_message(message)  # name the flags, not the Python keywords
-        print(f"{_PROG} {args.command}: error: {kind}{_one_line(message)}", file=console.err, flush=True)
+        print(f"{_PROG} {args.command}: error: {kind}{one_line(message, 'failed')}", file=console.err, flush=True)
         return EXIT_USAGE if isinstance(exc, _UsageError) else EXIT_FAILURE
     except KeyboardInterrupt:
         print(f"\n{_PROG} {args.command}: interrupted", file=console.err, flush=True)
@@ -1270,7 +1271,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except Exception as exc:  # a bug: still one line (and exit 1), the traceback with --verbose
         if console.verbose:
             traceback.print_exc(file=console.err)
-        print(f"{_PROG} {args.command}: internal error: {type(exc).__name__}: {_one_line(str(exc))} "
+        print(f"{_PROG} {args.command}: internal error: {type(exc).__name__}: {one_line(str(exc), 'failed')} "
               f"(a bug in pcpg; --verbose shows the traceback)", file=console.err, flush=True)
         return EXIT_FAILURE
 

@@ -23,6 +23,13 @@ LOADER_OPTIONS = ("format", "arms", "mirror", "units", "up_axis", "frame_rate", 
 _OPTION_MENTION = re.compile(r"\b(" + "|".join(LOADER_OPTIONS) + r")(=|\b(?= must))")
 
 
+def one_line(message, empty: str = "") -> str:
+    """A message's non-blank lines joined by "; " (for a table cell, a log line or a CSV field);
+    ``empty`` when it has none."""
+    lines = [s.strip() for s in str(message).splitlines() if s.strip()]
+    return "; ".join(lines) if lines else empty
+
+
 def options_named(message: str) -> list[str]:
     """The :data:`LOADER_OPTIONS` a message names (``frame_rate=``, ``min_confidence must ...``)."""
     return list(dict.fromkeys(m.group(1) for m in _OPTION_MENTION.finditer(str(message))))

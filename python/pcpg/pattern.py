@@ -22,7 +22,7 @@ from typing import Mapping, NamedTuple, Sequence
 import numpy as np
 
 from . import _core
-from .errors import OptionError, PatternError, PatternFileError
+from .errors import OptionError, PatternError, PatternFileError, one_line
 
 __all__ = ["Pattern", "PatternGenerator", "Trajectory", "Component", "Components", "MAX_PATTERN_BYTES"]
 
@@ -81,7 +81,7 @@ class Pattern:
             text = json.dumps(dict(provenance or {}), allow_nan=False)
             core = _core.Pattern(float(fundamental), items, text)
         except (ValueError, TypeError, AttributeError, OverflowError) as exc:
-            raise PatternError(f"invalid pattern: {_one_line(exc)}") from None
+            raise PatternError(f"invalid pattern: {one_line(exc, type(exc).__name__)}") from None
         return cls(core)
 
     @classmethod
@@ -261,10 +261,6 @@ def file_kind(path) -> str | None:
     except DemonstrationError:
         return None
     return f"this is a recording ({fmt}), not a pattern (learn it first: pcpg learn {path})"
-
-
-def _one_line(exc) -> str:
-    return "; ".join(s.strip() for s in str(exc).splitlines() if s.strip()) or type(exc).__name__
 
 
 def _version_message(message: str, path=None, text: str | None = None) -> str:

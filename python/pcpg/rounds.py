@@ -12,6 +12,8 @@ import shutil
 import textwrap
 from typing import Sequence
 
+from .errors import one_line
+
 __all__ = ["rounds_table", "short_decision"]
 
 
@@ -99,7 +101,7 @@ def rounds_table(rounds: Sequence[dict], width: int | None = None, full: bool = 
         osc = _oscillator_text(r.get("oscillators"))
         if "frequencies" in r:
             osc += f" -> {_oscillator_text(r['frequencies']).split(' ')[0]}"
-        decision = _one_line(str(r["decision"])) if r.get("decision") else ""
+        decision = one_line(r["decision"]) if r.get("decision") else ""
         rows.append((
             str(r.get("round", i)) + ("*" if r.get("best") is True else ""),
             osc,
@@ -135,8 +137,3 @@ def rounds_table(rounds: Sequence[dict], width: int | None = None, full: bool = 
     legend = _ROUNDS_LEGEND if any(r.get("best") for r in rounds) else _ROUNDS_LEGEND.split("; ", 1)[1]
     lines.extend(textwrap.wrap(legend + ("" if full else _SHORT_LEGEND), max(40, width - 1)))
     return "\n".join(lines)
-
-
-def _one_line(message: str) -> str:
-    lines = [s.strip() for s in str(message).splitlines() if s.strip()]
-    return "; ".join(lines) if lines else "failed"
