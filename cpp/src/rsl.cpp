@@ -275,7 +275,8 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
     // settled fundamental).
     int raised = 1;
     if (wf > 0.0 && !final_round) {
-      raised = rsl::shorter_period_factor(*cur, norm, active, weight, wf, w_estimate, o.integer_tolerance, tune);
+      raised = rsl::shorter_period_factor(*cur, norm, active, weight, wf, w_estimate, o.integer_tolerance,
+                                             o.min_periodicity, tune);
       if (raised > 1) {
         wf *= raised;
         rsl::relabel_harmonics(peaks, raised);

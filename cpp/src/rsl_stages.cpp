@@ -142,16 +142,24 @@ double find_fundamental(std::vector<std::vector<Peak>>& peaks, const Eigen::Vect
 
 int shorter_period_factor(const SignalView& s, const Normalization& norm, const std::vector<int>& active,
                           const Eigen::VectorXd& weight, double wf, double w_estimate, double tolerance,
-                          const RslTuning& t) {
+                          double min_periodicity, const RslTuning& t) {
   if (!(wf > 0.0) || !(w_estimate > 0.0)) return 1;
-  long k = 0;
-  if (!near_integer(w_estimate / wf, tolerance, t, &k) || k < 2 || k > t.subharmonic_factors) return 1;
+  const long k = std::lround(w_estimate / wf);
+  const double off = std::abs(w_estimate / (static_cast<double>(k) * wf) - 1.0);
+  if (k < 2 || k > t.subharmonic_factors || off > t.estimate_multiple) return 1;
   const double D = s.duration();
   const double period = kTwoPi / wf;
   const double at_period = detail::periodicity(s, norm, active, weight, wf);
-  const double n = std::max(1.0, (D - period) / period) * static_cast<double>(k);  // shorter periods compared
-  const double spread = std::max(0.0, 1.0 - at_period) / std::sqrt(n);
-  return detail::periodicity(s, norm, active, weight, k * wf) >= at_period - spread ? static_cast<int>(k) : 1;
+  const double at_short = detail::periodicity(s, norm, active, weight, k * wf);
+  if (at_short < min_periodicity) return 1;
+  // Within the integer tolerance the shorter lag may repeat a standard error worse; further off
+  // the estimate it must repeat at least as well.
+  double spread = 0.0;
+  if (off <= tolerance) {
+    const double n = std::max(1.0, (D - period) / period) * static_cast<double>(k);  // shorter periods compared
+    spread = std::max(0.0, 1.0 - at_period) / std::sqrt(n);
+  }
+  return at_short >= at_period - spread ? static_cast<int>(k) : 1;
 }
 
 void relabel_harmonics(std::vector<std::vector<Peak>>& peaks, int k) {

@@ -137,18 +137,20 @@ double find_fundamental(std::vector<std::vector<Peak>>& peaks, const Eigen::Vect
                         double ceiling, double tolerance, const RslTuning& t);
 
 /// The factor k >= 1 by which the fundamental `wf` (rad/s) is to be raised: k when the
-/// recording's own estimate `w_estimate` is k wf (2 <= k <= t.subharmonic_factors, within the
-/// integer tolerance of find_fundamental) and the demonstration repeats one k-th of a period
-/// later about as well as one period later, else 1. The estimate takes the shortest lag at which
-/// the recording repeats nearly as well as at any (PeriodOptions::near_highest); "about as well"
-/// here: the periodicity (1 - the mean repeat error over the joints that carry the rhythm,
-/// weighted by `weight`) at the shorter lag is within one standard error of the one at the
-/// period, taken as (1 - p) / sqrt(n) for the n shorter periods the comparison spans. A signal
-/// that truly repeats only at the longer period (a weak fundamental under its second harmonic)
-/// repeats measurably worse at the shorter lag, and an exact one (p = 1) allows no difference.
+/// recording's own estimate `w_estimate` is k wf (2 <= k <= t.subharmonic_factors, within
+/// t.estimate_multiple, relative) and the demonstration repeats one k-th of a period later about
+/// as well as one period later, and at least `min_periodicity` well; else 1. The estimate takes
+/// the shortest lag at which the recording repeats nearly as well as at any
+/// (PeriodOptions::near_highest); "about as well" here: the periodicity (1 - the mean repeat
+/// error over the joints that carry the rhythm, weighted by `weight`) at the shorter lag is within
+/// one standard error of the one at the period, taken as (1 - p) / sqrt(n) for the n shorter
+/// periods the comparison spans, when the estimate is k wf within `tolerance` (find_fundamental's
+/// integer tolerance); further off, at least as high. A signal that truly repeats only at the
+/// longer period (a weak fundamental under its second harmonic) repeats measurably worse at the
+/// shorter lag, and an exact one (p = 1) allows no difference.
 int shorter_period_factor(const SignalView& s, const Normalization& norm, const std::vector<int>& active,
                           const Eigen::VectorXd& weight, double wf, double w_estimate, double tolerance,
-                          const RslTuning& t);
+                          double min_periodicity, const RslTuning& t);
 /// Peaks relabelled for a fundamental k times faster: harmonic h becomes h / k where k divides
 /// it, 0 (not a harmonic) otherwise.
 void relabel_harmonics(std::vector<std::vector<Peak>>& peaks, int k);

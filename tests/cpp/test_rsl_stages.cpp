@@ -106,14 +106,14 @@ TEST(ShorterPeriodFactor, ANoisyRhythmLearnedAtAThirdIsTakenAtItsEstimate) {
   const std::vector<int> active{0, 1};
   const Eigen::VectorXd weight = Eigen::VectorXd::Ones(2);
   const pcpg::RslTuning t;
-  EXPECT_EQ(rsl::shorter_period_factor(s.view(), norm, active, weight, w / 3, w, 0.03, t), 3);
-  EXPECT_EQ(rsl::shorter_period_factor(s.view(), norm, active, weight, w / 2, w * 1.01, 0.03, t), 2);
+  EXPECT_EQ(rsl::shorter_period_factor(s.view(), norm, active, weight, w / 3, w, 0.03, 0.3, t), 3);
+  EXPECT_EQ(rsl::shorter_period_factor(s.view(), norm, active, weight, w / 2, w * 1.01, 0.03, 0.3, t), 2);
   // no multiple of the found fundamental near the estimate, or the estimate itself: unchanged
-  EXPECT_EQ(rsl::shorter_period_factor(s.view(), norm, active, weight, w / 2.5, w, 0.03, t), 1);
-  EXPECT_EQ(rsl::shorter_period_factor(s.view(), norm, active, weight, w, w, 0.03, t), 1);
+  EXPECT_EQ(rsl::shorter_period_factor(s.view(), norm, active, weight, w / 2.5, w, 0.03, 0.3, t), 1);
+  EXPECT_EQ(rsl::shorter_period_factor(s.view(), norm, active, weight, w, w, 0.03, 0.3, t), 1);
   pcpg::RslTuning only_halves = t;
   only_halves.subharmonic_factors = 2;
-  EXPECT_EQ(rsl::shorter_period_factor(s.view(), norm, active, weight, w / 3, w, 0.03, only_halves), 1);
+  EXPECT_EQ(rsl::shorter_period_factor(s.view(), norm, active, weight, w / 3, w, 0.03, 0.3, only_halves), 1);
 }
 
 TEST(ShorterPeriodFactor, AWeakFundamentalUnderItsSecondHarmonicStays) {
@@ -122,13 +122,57 @@ TEST(ShorterPeriodFactor, AWeakFundamentalUnderItsSecondHarmonicStays) {
   const double w = kTwoPi / 1.2;
   const Signal s = make(12.0, 50.0, 1, [&](double t, int) { return std::sin(2 * w * t) + 0.25 * std::sin(w * t); });
   const pcpg::Normalization norm = pcpg::compute_normalization(s.view());
-  EXPECT_EQ(rsl::shorter_period_factor(s.view(), norm, {0}, Eigen::VectorXd::Ones(1), w, 2 * w, 0.03, pcpg::RslTuning{}),
+  EXPECT_EQ(rsl::shorter_period_factor(s.view(), norm, {0}, Eigen::VectorXd::Ones(1), w, 2 * w, 0.03, 0.3, pcpg::RslTuning{}),
             1);
   // the same signal without its fundamental does repeat at half the period
   const Signal h = make(12.0, 50.0, 1, [&](double t, int) { return std::sin(2 * w * t); });
   const pcpg::Normalization hn = pcpg::compute_normalization(h.view());
-  EXPECT_EQ(rsl::shorter_period_factor(h.view(), hn, {0}, Eigen::VectorXd::Ones(1), w, 2 * w, 0.03, pcpg::RslTuning{}),
+  EXPECT_EQ(rsl::shorter_period_factor(h.view(), hn, {0}, Eigen::VectorXd::Ones(1), w, 2 * w, 0.03, 0.3, pcpg::RslTuning{}),
             2);
+}
+
+TEST(ShorterPeriodFactor, AnEstimateAFewPerCentOffTheMultipleNeedsTheShorterLagToRepeatAtLeastAsWell) {
+  // A short take: a 0.9 s wave under a slow drift (a raise), five periods. The oscillators'
+  // half of it, 3.5 % off half the estimate, is raised only because the wave repeats better one
+  // period later than two (the drift grows with the lag).
+  const double w = kTwoPi / 0.9;
+  std::mt19937 rng(5);
+  std::normal_distribution<double> noise(0.0, 0.05);
+  const Signal s = make(4.5, 15.0, 1, [&](double t, int) { return std::sin(w * t) + 0.3 * t + noise(rng); });
+  const pcpg::Normalization norm = pcpg::compute_normalization(s.view());
+  const Eigen::VectorXd one = Eigen::VectorXd::Ones(1);
+  const pcpg::RslTuning t;
+  EXPECT_EQ(rsl::shorter_period_factor(s.view(), norm, {0}, one, w / 2 * 1.035, w, 0.03, 0.3, t), 2);
+  pcpg::RslTuning strict = t;
+  strict.estimate_multiple = 0.03;  // the integer tolerance alone: unchanged
+  EXPECT_EQ(rsl::shorter_period_factor(s.view(), norm, {0}, one, w / 2 * 1.035, w, 0.03, 0.3, strict), 1);
+  // A weak fundamental under its second harmonic and noise repeats a little worse half a period
+  // later (periodicity 0.865 against 0.879), within the spread (0.028): with the estimate at the
+  // multiple that is allowed, 4 % off it is not.
+  const double v = kTwoPi / 1.2;
+  std::mt19937 rng2(11);
+  std::normal_distribution<double> noise2(0.0, 0.3);
+  const Signal h = make(12.0, 50.0, 1,
+                        [&](double t, int) { return std::sin(2 * v * t) + 0.05 * std::sin(v * t) + noise2(rng2); });
+  const pcpg::Normalization hn = pcpg::compute_normalization(h.view());
+  EXPECT_EQ(rsl::shorter_period_factor(h.view(), hn, {0}, one, v, 2 * v, 0.03, 0.3, t), 2);
+  EXPECT_EQ(rsl::shorter_period_factor(h.view(), hn, {0}, one, v, 2 * v * 0.96, 0.03, 0.3, t), 1);
+}
+
+TEST(ShorterPeriodFactor, NothingIsRaisedToALagThatDoesNotRepeat) {
+  // Noise repeats at no lag: the spread (1 - p) / sqrt(n) of a periodicity near 0 would allow
+  // any lag, but one below min_periodicity is no period to raise to.
+  std::mt19937 rng(7);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  const Signal s = make(20.0, 30.0, 1, [&](double, int) { return noise(rng); });
+  const pcpg::Normalization norm = pcpg::compute_normalization(s.view());
+  const double w = kTwoPi / 0.5;
+  EXPECT_EQ(rsl::shorter_period_factor(s.view(), norm, {0}, Eigen::VectorXd::Ones(1), w / 3, w, 0.03, 0.3,
+                                       pcpg::RslTuning{}),
+            1);
+  EXPECT_EQ(rsl::shorter_period_factor(s.view(), norm, {0}, Eigen::VectorXd::Ones(1), w / 3, w, 0.03, -1.0,
+                                       pcpg::RslTuning{}),
+            3);  // without the floor, the spread would let it through
 }
 
 TEST(RelabelHarmonics, MultiplesOfTheFactorStayHarmonicsTheRestDoNot) {

@@ -95,6 +95,12 @@ struct RslTuning {
   /// which oscillators started at a half or a third of the estimate learn, pass for the lower
   /// harmonics of a subharmonic (a 0.545 s wave under 3 cm of noise was learned as 1.63 s).
   int subharmonic_factors = 6;
+  /// ... "k times": within this (relative). Beyond the integer tolerance the shorter lag must
+  /// repeat at least as well as the period, not only within the spread. The estimate of a take
+  /// of a few periods is good to a few per cent, and the oscillators' subharmonic learned from
+  /// its raise and lowering no better (a 0.9 s wave, four periods between a raise and a
+  /// lowering: estimate 0.903 s, the oscillators' fundamental 1.743 s, 3.5 % off twice it).
+  double estimate_multiple = 0.06;
   // ---- Error of a round -----------------------------------------------------------------
   /// The error window: at least this many periods, at least error_window_share of the loop.
   double error_window_periods = 3.0;
