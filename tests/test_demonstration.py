@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-
 import numpy as np
 import pytest
 
+import pcpg
 from pcpg import nao
 from pcpg.builtin_demo import default_demonstration, synthesize_drumming, write_default_recording
 from pcpg.cleaning import detect_rhythmic_segment, fill_gaps, longest_run, lowpass, uniform_grid
@@ -135,6 +135,33 @@ def test_three_waves_between_a_raise_and_a_lowering_are_cut_out():
     # of the raise or lowering (0.5 s ramps here).
     assert 0.6 - 0.1 < start <= up and down <= stop < down + 0.5 + 0.1, (start, stop)
     assert stop - start < t[-1] - 0.9, (start, stop)
+
+
+def test_two_waves_in_a_short_take_are_found_from_the_whole_take():
+    # 3.3 s at 15 fps: the middle half holds 1.8 periods, too few for a period of its own. The whole
+    # take holds 3.7; without its rests the raise no longer outweighs the waves for the learner
+    # (untrimmed, it refuses: the repetition holds under 5 % of the motion).
+    t, x, (up, down) = _raise_wave_lower(2, rest=0.3)
+    seg = detect_rhythmic_segment(x, 15.0)
+    assert seg["reason"] == "ok" and seg["period"] == pytest.approx(0.9, rel=0.05), seg
+    start, stop = t[seg["start"]], t[seg["stop"] - 1]
+    assert 0.2 < start <= up and down <= stop < t[-1], (start, stop)
+    s, e = seg["start"], seg["stop"]
+    assert pcpg.learn(t[s:e] - t[s], x[s:e]).pattern.period == pytest.approx(0.9, rel=0.05)
+    with pytest.raises(pcpg.NoRhythmError, match="of the motion"):
+        pcpg.learn(t, x)
+
+
+def test_a_short_take_is_not_learned_at_twice_its_period():
+    # Three 0.9 s waves with 0.6 s ramps: what the cut keeps of the raise and the lowering is
+    # learned by oscillators at half the wave's frequency, 3.5 % off half the recording's own
+    # estimate. The wave repeats better one period later than two, so the period is the shorter.
+    t, x, _ = _raise_wave_lower(3, rest=0.4, ramp=0.6)
+    seg = detect_rhythmic_segment(x, 15.0)
+    s, e = seg["start"], seg["stop"]
+    result = pcpg.learn(t[s:e] - t[s], x[s:e])
+    assert result.pattern.period == pytest.approx(0.9, rel=0.05)
+    assert any("taken 2 times faster" in r["decision"] for r in result.rounds)
 
 
 def test_a_raise_and_a_lowering_without_waves_are_not_a_rhythm():

@@ -379,10 +379,11 @@ def detect_rhythmic_segment(
     """Find the rhythmic part of ``values`` (T, C) and the raise/lower transitions at its ends.
 
     The period P comes from the middle half of the recording (:func:`pcpg.metrics.estimate_period`),
-    which also tells how much each joint carries the rhythm (its weight ``a_c``: share of the motion
-    times periodicity squared). The periodicity error
-    ``e(t) = sum_c a_c (x_c(t) - x_c(t + P))^2 / var_c / (2 sum_c a_c)`` (variances of the middle
-    half) is ~0 in a steady rhythm, ~1 for unrelated motion and larger for a transition that shifts
+    or from the whole recording when the middle half holds fewer than two periods of any rhythm (a
+    short take), which also tells how much each joint carries the rhythm (its weight ``a_c``: share
+    of the motion times periodicity squared). The periodicity error
+    ``e(t) = sum_c a_c (x_c(t) - x_c(t + P))^2 / var_c / (2 sum_c a_c)`` (variances of the part the
+    period came from) is ~0 in a steady rhythm, ~1 for unrelated motion and larger for a transition that shifts
     the posture; a joint that moves without the rhythm does not enter it (e is
     :func:`pcpg.metrics.repeat_error`, the measure whose mean over a whole signal is the learner's
     periodicity). The kept segment starts at the first t whose mean e over the next period is
@@ -415,6 +416,13 @@ def detect_rhythmic_segment(
         return {**full, "reason": "the middle of the recording barely moves; nothing cut"}
     x, mid, var = x[:, keep], mid[:, keep], var[keep]
     estimate = metrics.estimate_period(np.arange(mid.shape[0]) / rate, mid, band)
+    if not (estimate.found and estimate.cycles >= 2):
+        # A short take: its middle half holds fewer than two periods (two waves between a raise and
+        # a lowering, 3 s at 15 fps). The whole take may hold them; the joints that carry the
+        # rhythm there are weighted by its periodicity, not by the raise's larger motion.
+        whole = metrics.estimate_period(np.arange(T) / rate, x, band)
+        if whole.found and whole.cycles >= 2:
+            estimate, var = whole, x.var(axis=0)
     strength = estimate.strength if estimate.found else 0.0
     full["strength"] = strength
     period = estimate.period if estimate.found and estimate.cycles >= 2 else None
