@@ -139,8 +139,7 @@ def test_three_waves_between_a_raise_and_a_lowering_are_cut_out():
 
 def test_two_waves_in_a_short_take_are_found_from_the_whole_take():
     # 3.3 s at 15 fps: the middle half holds 1.8 periods, too few for a period of its own. The whole
-    # take holds 3.7; without its rests the raise no longer outweighs the waves for the learner
-    # (untrimmed, it refuses: the repetition holds under 5 % of the motion).
+    # take holds 3.7 (untrimmed, the waves hold 5 % of the motion: the raise is the rest).
     t, x, (up, down) = _raise_wave_lower(2, rest=0.3)
     seg = detect_rhythmic_segment(x, 15.0)
     assert seg["reason"] == "ok" and seg["period"] == pytest.approx(0.9, rel=0.05), seg
@@ -148,8 +147,6 @@ def test_two_waves_in_a_short_take_are_found_from_the_whole_take():
     assert 0.2 < start <= up and down <= stop < t[-1], (start, stop)
     s, e = seg["start"], seg["stop"]
     assert pcpg.learn(t[s:e] - t[s], x[s:e]).pattern.period == pytest.approx(0.9, rel=0.05)
-    with pytest.raises(pcpg.NoRhythmError, match="of the motion"):
-        pcpg.learn(t, x)
 
 
 def test_a_short_take_is_not_learned_at_twice_its_period():

@@ -171,6 +171,21 @@ def test_signals_without_rhythm_are_rejected(kind):
         pcpg.learn(t, x)
 
 
+@pytest.mark.parametrize("amplitude, learned", [(0.1, False), (0.3, True)])
+def test_a_rhythm_must_hold_a_share_of_the_motion(amplitude, learned):
+    # A 115 deg raise and lowering of one joint, a steady 1 Hz wave of another: 0.1 rad of wave
+    # holds 0.6 % of the motion (refused, saying so), 0.3 rad 4.8 % (learned; min_share is 2 %).
+    rng = np.random.default_rng(0)
+    t = np.arange(0.0, 10.0, 1 / 30)
+    raised = np.clip((t - 2) / 0.8, 0, 1) * np.clip((8 - t) / 0.8, 0, 1)
+    x = np.column_stack([2.0 * raised, amplitude * np.sin(2 * np.pi * t)]) + rng.normal(0, 0.005, (t.size, 2))
+    if learned:
+        assert pcpg.learn(t, x).pattern.period == pytest.approx(1.0, rel=0.01)
+    else:
+        with pytest.raises(pcpg.NoRhythmError, match=r"holds only 0\.\d+ % of the motion \(at least 2 % needed\)"):
+            pcpg.learn(t, x)
+
+
 def test_too_short_recording_says_so():
     t = np.arange(0.0, 1.5, 1 / 50)
     with pytest.raises(pcpg.LearningError, match="at least two are needed|shorter than two periods"):

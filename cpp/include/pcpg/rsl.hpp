@@ -192,8 +192,13 @@ struct RslOptions {
   /// The recording's own estimate of its period (pcpg/metrics.hpp) must repeat at least this
   /// well (combined autocorrelation over the joints that carry it) ...
   double min_strength = 0.25;
-  /// ... and hold at least this share of the motion, or there is no rhythm to learn.
-  double min_share = 0.05;
+  /// ... and hold at least this share of the motion, or there is no rhythm to learn. The
+  /// motion is every joint's variance, so a raise, a lowering or an ill-conditioned ElbowYaw's
+  /// jumps count in it: the trustworthy shared takes hold 11-98 %, but cut to 60 % of a
+  /// depth-camera take or under 3 cm of noise 3.6-4.8 %, while no shared take without a rhythm
+  /// is refused by this rule (each is too short or too weak first); motion without rhythm
+  /// (a raise with noise, a tremor under a raise) holds under 0.01 %.
+  double min_share = 0.02;
   /// A fundamental that fits the replayed loop within this many periods of a whole number n is
   /// taken as n periods of the loop exactly (the loop's mean tempo rather than the local one at
   /// the end of the round).
