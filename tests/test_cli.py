@@ -513,6 +513,10 @@ def test_short_decisions_keep_every_number():
                             "repeats as well a third of that period later); first estimate of the fundamental "
                             "1.837 Hz; error 0.235 above tolerance")
     assert raised == "next: 0.6124 Hz x3, estimate 1.837 Hz, above tol."
+    anchored = short_decision("next round: the oscillators' 1.631 Hz taken at the recording's estimate 1.574 Hz "
+                              "(the demonstration repeats better one estimated period later); first estimate of "
+                              "the fundamental 1.574 Hz")
+    assert anchored == "next: 1.631 Hz -> 1.574 Hz, estimate 1.574 Hz"
     assert short_decision("something new") == "something new"  # an unknown decision passes unchanged
 
 

@@ -274,12 +274,20 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
     // The period is the shortest one the demonstration repeats at (the final round keeps the
     // settled fundamental).
     int raised = 1;
+    double anchored_from = 0.0;
     if (wf > 0.0 && !final_round) {
       raised = rsl::shorter_period_factor(*cur, norm, active, weight, wf, w_estimate, o.integer_tolerance,
                                              o.min_periodicity, tune);
       if (raised > 1) {
         wf *= raised;
         rsl::relabel_harmonics(peaks, raised);
+      } else {
+        const double anchored = rsl::anchor_to_estimate(*cur, norm, active, weight, wf, w_estimate, o.integer_tolerance,
+                                                        o.min_periodicity, tune);
+        if (anchored != wf) {
+          anchored_from = wf;
+          wf = anchored;
+        }
       }
     }
     // The oscillators' reading at the end of the round is the local tempo there (a person's
@@ -352,6 +360,7 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
     facts.error = rec.error;
     facts.fundamental = wf;
     facts.raised = raised;
+    facts.anchored_from = anchored_from;
     facts.stable = stable;
     facts.switch_signal = detail::propose_constant_tempo(taught, norm, active, weight, *frozen.pattern, wf,
                                                          rec_periodicity, warped, &rec.tempo_deviation, &next_times,

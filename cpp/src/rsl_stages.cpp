@@ -162,6 +162,17 @@ int shorter_period_factor(const SignalView& s, const Normalization& norm, const 
   return at_short >= at_period - spread ? static_cast<int>(k) : 1;
 }
 
+double anchor_to_estimate(const SignalView& s, const Normalization& norm, const std::vector<int>& active,
+                          const Eigen::VectorXd& weight, double wf, double w_estimate, double tolerance,
+                          double min_periodicity, const RslTuning& t) {
+  if (!(wf > 0.0) || !(w_estimate > 0.0)) return wf;
+  const double off = std::abs(w_estimate / wf - 1.0);
+  if (off <= tolerance || off > t.estimate_multiple) return wf;
+  const double at_estimate = detail::periodicity(s, norm, active, weight, w_estimate);
+  return at_estimate >= min_periodicity && at_estimate > detail::periodicity(s, norm, active, weight, wf) ? w_estimate
+                                                                                                           : wf;
+}
+
 void relabel_harmonics(std::vector<std::vector<Peak>>& peaks, int k) {
   if (k <= 1) return;
   for (auto& ch : peaks)
@@ -663,6 +674,9 @@ std::string decision_text(StopReason reason, const RoundFacts& f, const RslOptio
     else why << "1/" << f.raised << " of";
     why << " that period later);";
   }
+  if (f.anchored_from > 0.0)
+    why << " the oscillators' " << fmt(f.anchored_from / kTwoPi) << " Hz taken at the recording's estimate "
+        << fmt(f.fundamental / kTwoPi) << " Hz (the demonstration repeats better one estimated period later);";
   if (f.round == 0) why << " first estimate of the fundamental " << fmt(f.fundamental / kTwoPi) << " Hz;";
   else if (!f.stable) why << " fundamental moved to " << fmt(f.fundamental / kTwoPi) << " Hz;";
   if (f.error > o.tolerance) why << " error " << fmt(f.error, 3) << " above tolerance;";

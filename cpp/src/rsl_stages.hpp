@@ -151,6 +151,15 @@ double find_fundamental(std::vector<std::vector<Peak>>& peaks, const Eigen::Vect
 int shorter_period_factor(const SignalView& s, const Normalization& norm, const std::vector<int>& active,
                           const Eigen::VectorXd& weight, double wf, double w_estimate, double tolerance,
                           double min_periodicity, const RslTuning& t);
+/// The fundamental `wf` (rad/s), or the recording's own estimate `w_estimate` when that is a few
+/// per cent away (more than `tolerance`, at most t.estimate_multiple, relative) and the
+/// demonstration repeats better one estimated period later than one period of wf later (and at
+/// least `min_periodicity` well). Under heavy noise the oscillators can settle a few per cent off
+/// the period the recording repeats at (a 0.646 s wave under 3 cm of noise: 0.613 s, periodicity
+/// 0.66 against 0.74 at the estimate's 0.637 s).
+double anchor_to_estimate(const SignalView& s, const Normalization& norm, const std::vector<int>& active,
+                          const Eigen::VectorXd& weight, double wf, double w_estimate, double tolerance,
+                          double min_periodicity, const RslTuning& t);
 /// Peaks relabelled for a fundamental k times faster: harmonic h becomes h / k where k divides
 /// it, 0 (not a harmonic) otherwise.
 void relabel_harmonics(std::vector<std::vector<Peak>>& peaks, int k);
@@ -230,6 +239,7 @@ struct RoundFacts {
   double tempo_deviation = 0.0;
   int additions = 0, merged = 0, retuned = 0;
   int raised = 1;             ///< the oscillators' fundamental was raised this many times (shorter_period_factor)
+  double anchored_from = 0.0; ///< the oscillators' fundamental replaced by the estimate (anchor_to_estimate), 0: none
 };
 StopReason decide(const RoundFacts& f, const RslOptions& o);
 /// The decision in words (the round log's "decision"), from the reason and the facts.

@@ -50,6 +50,7 @@ def _oscillator_text(value) -> str:
 _DECISION_SHORT = (
     (r"^next round: ?", "next: "),
     (r"the oscillators' ([\d.]+) Hz taken (\d+) times faster \([^)]*\)", r"\1 Hz x\2"),
+    (r"the oscillators' ([\d.]+) Hz taken at the recording's estimate ([\d.]+) Hz \([^)]*\)", r"\1 Hz -> \2 Hz"),
     (r"first estimate of the fundamental ([\d.]+) Hz", r"estimate \1 Hz"),
     (r"fundamental moved to ([\d.]+) Hz", r"moved to \1 Hz"),
     (r"error [\d.]+ above tolerance", "above tol."),
@@ -70,7 +71,8 @@ _ROUNDS_LEGEND = (
     "period of the loop (picks the kept round on a steady beat)")
 _SHORT_LEGEND = (
     "; F Hz xK: the oscillators' fundamental taken K times faster (the recording repeats as well at the shorter "
-    "period); +N suggested: oscillators added where the residual holds energy; N retuned: restarted at their harmonic; "
+    "period); F Hz -> E Hz: the oscillators' fundamental taken at the recording's estimate (it repeats better "
+    "there); +N suggested: oscillators added where the residual holds energy; N retuned: restarted at their harmonic; "
     "spliced: the loop cut at whole periods; tol.: the tolerance (the decisions in full: pcpg inspect --verbose, "
     "and the report)")
 

@@ -175,6 +175,26 @@ TEST(ShorterPeriodFactor, NothingIsRaisedToALagThatDoesNotRepeat) {
             3);  // without the floor, the spread would let it through
 }
 
+TEST(AnchorToEstimate, AFundamentalAFewPerCentOffIsTakenAtTheEstimateWhereTheRecordingRepeatsBetter) {
+  const double w = kTwoPi / 0.65;
+  std::mt19937 rng(13);
+  std::normal_distribution<double> noise(0.0, 0.3);
+  const Signal s = make(6.0, 30.0, 1, [&](double t, int) { return std::sin(w * t) + 0.4 * std::sin(2 * w * t) + noise(rng); });
+  const pcpg::Normalization norm = pcpg::compute_normalization(s.view());
+  const Eigen::VectorXd one = Eigen::VectorXd::Ones(1);
+  const pcpg::RslTuning t;
+  EXPECT_EQ(rsl::anchor_to_estimate(s.view(), norm, {0}, one, 1.045 * w, w, 0.03, 0.3, t), w);
+  // within the integer tolerance, or further off than estimate_multiple: the oscillators' own
+  EXPECT_EQ(rsl::anchor_to_estimate(s.view(), norm, {0}, one, 1.02 * w, w, 0.03, 0.3, t), 1.02 * w);
+  EXPECT_EQ(rsl::anchor_to_estimate(s.view(), norm, {0}, one, 1.1 * w, w, 0.03, 0.3, t), 1.1 * w);
+  // an estimate where the recording repeats worse than at the oscillators' fundamental
+  EXPECT_EQ(rsl::anchor_to_estimate(s.view(), norm, {0}, one, w, 1.045 * w, 0.03, 0.3, t), w);
+  // no estimate
+  EXPECT_EQ(rsl::anchor_to_estimate(s.view(), norm, {0}, one, w, 0.0, 0.03, 0.3, t), w);
+  // nor where the estimate repeats less than min_periodicity (here 0.99: this noisy wave less)
+  EXPECT_EQ(rsl::anchor_to_estimate(s.view(), norm, {0}, one, 1.045 * w, w, 0.03, 0.99, t), 1.045 * w);
+}
+
 TEST(RelabelHarmonics, MultiplesOfTheFactorStayHarmonicsTheRestDoNot) {
   std::vector<std::vector<rsl::Peak>> peaks{{peak(1.0, 1.0), peak(3.0, 1.0)}, {peak(6.0, 1.0), peak(0.5, 1.0)}};
   peaks[0][0].harmonic = 1;

@@ -100,6 +100,8 @@ struct RslTuning {
   /// of a few periods is good to a few per cent, and the oscillators' subharmonic learned from
   /// its raise and lowering no better (a 0.9 s wave, four periods between a raise and a
   /// lowering: estimate 0.903 s, the oscillators' fundamental 1.743 s, 3.5 % off twice it).
+  /// A fundamental this close to the estimate itself, beyond the integer tolerance, is taken at
+  /// the estimate when the demonstration repeats better there (anchor_to_estimate).
   double estimate_multiple = 0.06;
   // ---- Error of a round -----------------------------------------------------------------
   /// The error window: at least this many periods, at least error_window_share of the loop.
