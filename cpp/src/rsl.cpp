@@ -361,6 +361,7 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
     facts.fundamental = wf;
     facts.raised = raised;
     facts.anchored_from = anchored_from;
+    facts.estimate = w_estimate;
     facts.stable = stable;
     facts.switch_signal = detail::propose_constant_tempo(taught, norm, active, weight, *frozen.pattern, wf,
                                                          rec_periodicity, warped, &rec.tempo_deviation, &next_times,

@@ -676,7 +676,7 @@ std::string decision_text(StopReason reason, const RoundFacts& f, const RslOptio
   }
   if (f.anchored_from > 0.0)
     why << " the oscillators' " << fmt(f.anchored_from / kTwoPi) << " Hz taken at the recording's estimate "
-        << fmt(f.fundamental / kTwoPi) << " Hz (the demonstration repeats better one estimated period later);";
+        << fmt(f.estimate / kTwoPi) << " Hz (the demonstration repeats better one estimated period later);";
   if (f.round == 0) why << " first estimate of the fundamental " << fmt(f.fundamental / kTwoPi) << " Hz;";
   else if (!f.stable) why << " fundamental moved to " << fmt(f.fundamental / kTwoPi) << " Hz;";
   if (f.error > o.tolerance) why << " error " << fmt(f.error, 3) << " above tolerance;";

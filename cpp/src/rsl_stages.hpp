@@ -240,6 +240,7 @@ struct RoundFacts {
   int additions = 0, merged = 0, retuned = 0;
   int raised = 1;             ///< the oscillators' fundamental was raised this many times (shorter_period_factor)
   double anchored_from = 0.0; ///< the oscillators' fundamental replaced by the estimate (anchor_to_estimate), 0: none
+  double estimate = 0.0;      ///< the recording's own estimate of the fundamental (rad/s)
 };
 StopReason decide(const RoundFacts& f, const RslOptions& o);
 /// The decision in words (the round log's "decision"), from the reason and the facts.
