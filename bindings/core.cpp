@@ -94,11 +94,12 @@ PYBIND11_MODULE(_core, m) {
 
   auto learner_class = py::class_<pcpg::Learner>(m, "Learner")
       .def(py::init([](const std::vector<int>& oscillators, const pcpg::LearningGains& gains,
-                       pcpg::Integrator integrator, int reference_channel) {
-             return pcpg::Learner(oscillators, pcpg::LearnerOptions{gains, integrator, reference_channel});
+                       pcpg::Integrator integrator, int reference_channel, bool adapt_frequency) {
+             return pcpg::Learner(oscillators,
+                                  pcpg::LearnerOptions{gains, integrator, reference_channel, adapt_frequency});
            }),
            "oscillators"_a, "gains"_a = pcpg::LearningGains{}, "integrator"_a = pcpg::Integrator::Euler,
-           "reference_channel"_a = 0)
+           "reference_channel"_a = 0, "adapt_frequency"_a = true)
       .def_property_readonly("channels", &pcpg::Learner::channels)
       .def_property_readonly("oscillators", &pcpg::Learner::oscillators)
       .def_property_readonly("reference_index", &pcpg::Learner::reference_index)
@@ -354,6 +355,7 @@ PYBIND11_MODULE(_core, m) {
       .def_readonly("loop_start", &pcpg::RslRound::loop_start)
       .def_readonly("loop_length", &pcpg::RslRound::loop_length)
       .def_readonly("epsilon", &pcpg::RslRound::epsilon)
+      .def_readonly("frequency_held", &pcpg::RslRound::frequency_held)
       .def_readonly("integrator", &pcpg::RslRound::integrator)
       .def_readonly("reference_channel", &pcpg::RslRound::reference_channel)
       .def_readonly("start_frequencies", &pcpg::RslRound::start_frequencies)

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import pcpg
+from pcpg.metrics import waveform_error
 from pcpg.testing import harmonic_signal, phase_of_fundamental, signal_error
 
 RNG_SEEDS = range(6)
@@ -160,6 +161,32 @@ def test_a_drifting_tempo_is_learned_at_its_mean_with_the_shape_of_one_cycle():
             assert warped and all(r["tempo_deviation"] > 1.0 for r in warped), seed
             assert any("resampled to its mean tempo" in r["decision"] for r in result.rounds), seed
     assert len(learned) >= 17, f"learned {len(learned)} of 20: {learned}"
+
+
+@pytest.mark.parametrize("wobble", [0.15, 0.0])
+def test_a_long_slow_take_whose_tempo_wanders_is_learned_with_its_amplitudes(wobble):
+    """Ten cycles in 45 s (0.22 Hz, three harmonics) whose phase wanders +-0.15 rad at 0.1 Hz,
+    about the rate at which adapting oscillators follow a tempo with the most overshoot. Round 0's
+    fast frequency gain (eps 2) threw the oscillators of such a take off to 0.03-0.37 Hz and it was
+    refused as having no periodic component; with that fixed, a final round that adapted its
+    frequencies learned it with waveform error 0.31 (only the fundamental kept), the fit at the
+    same period 0.009. Now round 0 adapts no faster than half the rhythm, and the final round
+    holds the frequencies and learns the mean cycle."""
+    t = np.arange(0.0, 45.0, 1 / 30)
+    phase = 2 * np.pi * 0.22 * t + wobble * np.sin(2 * np.pi * 0.1 * t)
+    x = np.column_stack([np.sin(phase) + 0.3 * np.sin(2 * phase + 1.0) + 0.15 * np.sin(3 * phase + 2.0),
+                         0.5 * np.cos(phase)])
+    result = pcpg.learn(t, x)
+    fit = pcpg.learn(t, x, method="fourier", options=dict(period=result.pattern.period))
+    assert abs(result.pattern.frequency_hz / 0.22 - 1) < 0.01
+    final = result.rounds[-1]
+    assert final["frequency_held"] and final["best"], final["decision"]
+    assert not any(r["frequency_held"] for r in result.rounds[:-1])
+    rsl_error = waveform_error(result.pattern, t, x)
+    assert rsl_error <= 1.1 * waveform_error(fit.pattern, t, x) + 1e-3, rsl_error
+    # the mean cycle's fundamental: J0(wobble) of the unit amplitude (0.994 at 0.15 rad)
+    amplitude = dict((k, a) for k, a, _ in result.pattern.components(0))[1]
+    assert amplitude == pytest.approx(1 - wobble**2 / 4 + wobble**4 / 64, abs=0.01)
 
 
 @pytest.mark.parametrize("kind", ["constant", "noise", "ramp"])

@@ -138,7 +138,7 @@ namespace {
 
 // The per-oscillator part of the dynamics for one channel, a free function so that the
 // restrict-qualified parameters tell the compiler the arrays do not alias (it vectorises).
-void oscillator_derivatives(int n, double gamma, double mu, double epsF, double eta_F, double tau,
+void oscillator_derivatives(int n, double gamma, double mu, double epsF, double epsF_w, double eta_F, double tau,
                             double ratio_phase, const double* __restrict x, const double* __restrict y,
                             const double* __restrict w, const double* __restrict p, double* __restrict dx,
                             double* __restrict dy, double* __restrict dw, double* __restrict da,
@@ -155,7 +155,7 @@ void oscillator_derivatives(int n, double gamma, double mu, double epsF, double 
     const double sin_d = (sin_a * -y[i] - cos_a * x[i]) / r;
     dx[i] = radial * x[i] - w[i] * y[i] + epsF + tau * sin_d;
     dy[i] = radial * y[i] + w[i] * x[i];
-    dw[i] = -epsF * y[i] / r;
+    dw[i] = -epsF_w * y[i] / r;
     da[i] = eta_F * x[i];
     dp[i] = sin_d;
   }
@@ -179,7 +179,7 @@ void Learner::derivative(const Stage& s, const double* teach, Stage& d) noexcept
     const double F = teach[c] - q;
     d.c[c] = g.eta * F;
     const double epsF = g.epsilon * F;
-    oscillator_derivatives(end - begin, g.gamma, g.mu, epsF, g.eta * F, g.tau, ratio_phase, s.x.data() + begin,
+    oscillator_derivatives(end - begin, g.gamma, g.mu, epsF, options_.adapt_frequency ? epsF : 0.0, g.eta * F, g.tau, ratio_phase, s.x.data() + begin,
                            s.y.data() + begin, s.w.data() + begin, s.p.data() + begin, d.x.data() + begin,
                            d.y.data() + begin, d.w.data() + begin, d.a.data() + begin, d.p.data() + begin);
     if (ref >= begin && ref < end) {  // the reference has no phase coupling

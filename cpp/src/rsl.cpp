@@ -47,6 +47,7 @@ nlohmann::json round_log(const RslResult& result, const std::vector<std::string>
     for (const auto& f : rr.start_frequencies) e["oscillators"].push_back(f.size());
     e["start_frequencies"] = rr.start_frequencies;
     e["epsilon"] = rr.epsilon;
+    e["frequency_held"] = rr.frequency_held;
     e["reference_channel"] = names[static_cast<size_t>(rr.reference_channel)];
     e["frequencies"] = rr.frequencies;
     e["amplitudes"] = rr.amplitudes;
@@ -207,8 +208,11 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
     lo.integrator = fastest * o.dt > o.rk4_above_phase_step ? Integrator::RK4 : o.integrator;
     rec.integrator = lo.integrator;
     lo.reference_channel = ref_channel;
-    // Fast frequency adaptation until the fundamental has settled, the given gains after.
-    rec.epsilon = fundamental_stable ? o.gains.epsilon : o.first_round_epsilon;
+    lo.adapt_frequency = !(final_round && tune.final_round_holds_frequency);
+    rec.frequency_held = !lo.adapt_frequency;
+    // Fast frequency adaptation until the fundamental has settled, the given gains after; for a
+    // slow rhythm slower still.
+    rec.epsilon = rsl::round_epsilon(fundamental_stable, round == 0 ? w_estimate : fundamental_prev, o);
     lo.gains.epsilon = rec.epsilon;
     lo.gains.tau = o.phase_coupling;
     Learner learner(counts, lo);

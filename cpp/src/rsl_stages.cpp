@@ -277,6 +277,12 @@ FirstRound plan_first_round(const PeriodEstimate& estimate, const std::vector<in
   return out;
 }
 
+double round_epsilon(bool stable, double w, const RslOptions& o) {
+  const double eps = stable ? o.gains.epsilon : o.first_round_epsilon;
+  const double bound = o.tuning.max_tracking_ratio * w;
+  return std::min(eps, 2.0 * bound * bound);
+}
+
 RoundSchedule schedule_round(int round, double period_guess, double loop_length, const RslOptions& o) {
   const RslTuning& t = o.tuning;
   RoundSchedule s;

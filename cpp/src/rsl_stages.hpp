@@ -93,6 +93,12 @@ struct RoundSchedule {
 /// period_guess: the estimate (round 0) or the previous round's period (s).
 RoundSchedule schedule_round(int round, double period_guess, double loop_length, const RslOptions& o);
 
+/// The round's eps: first_round_epsilon until the fundamental has settled (`stable`), the
+/// gains' after; never more than 2 (RslTuning::max_tracking_ratio w)^2 for a rhythm at w rad/s
+/// (the estimate in round 0, the previous round's fundamental after), so that the frequency
+/// loop's natural frequency sqrt(eps / 2) stays below that share of the rhythm's.
+double round_epsilon(bool stable, double w, const RslOptions& o);
+
 /// The learner's state at the samples of a round's tail.
 struct RoundSamples {
   std::vector<double> time;                  ///< learner time of each sample

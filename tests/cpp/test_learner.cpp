@@ -1,6 +1,7 @@
 // Learner: convergence on a sinusoid, error results, and that a rejected step changes nothing.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -65,6 +66,32 @@ TEST(Learner, SingleSinusoidConvergesRK4) {
   const Learner l = learn_sinusoid(Integrator::RK4, 10.0, 8.0, 2.0, -1.0, 80.0);
   EXPECT_NEAR(l.frequency()[0], 10.0, 1e-4);
   EXPECT_NEAR(l.amplitude()[0], 1.0, 1e-3);
+}
+
+TEST(Learner, HeldFrequenciesStayWhileThePhaseAndAmplitudeLearn) {
+  // A sinusoid at the oscillator's own frequency but a quarter period out of phase: held, the
+  // frequency does not move by one bit, while eps F in x' pulls the phase in and a learns the
+  // amplitude; adapting, the same start moves the frequency on the way.
+  for (bool adapt : {false, true}) {
+    LearnerOptions options;
+    options.integrator = Integrator::RK4;
+    options.adapt_frequency = adapt;
+    Learner l({1}, options);
+    ASSERT_EQ(l.set_frequencies(vec({10.0})), Result::Ok);
+    Eigen::VectorXd teach(1);
+    const double dt = 1e-3;
+    double largest_change = 0.0;
+    for (long k = 0; k < 60000; ++k) {
+      teach[0] = std::cos(10.0 * static_cast<double>(k) * dt);
+      ASSERT_EQ(l.step(teach, dt), Result::Ok);
+      largest_change = std::max(largest_change, std::abs(l.frequency()[0] - 10.0));
+    }
+    EXPECT_NEAR(l.amplitude()[0], 1.0, 1e-2) << adapt;
+    // locked: the output follows the teaching signal
+    EXPECT_NEAR(l.output()[0], std::cos(10.0 * 60.0), 2e-2) << adapt;
+    if (adapt) EXPECT_GT(largest_change, 1e-2);
+    else EXPECT_EQ(l.frequency()[0], 10.0);
+  }
 }
 
 TEST(Learner, OutputIsTheLearnedSignalInRawUnits) {

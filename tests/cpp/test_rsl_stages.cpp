@@ -286,6 +286,22 @@ TEST(ScheduleRound, WholeStepsAndWholePassesOfTheLoop) {
 
 // ---- run_round, read_oscillators ----------------------------------------------------------
 
+TEST(RoundEpsilon, FastUntilSettledAndNeverFasterThanHalfTheRhythm) {
+  pcpg::RslOptions o;  // first_round_epsilon 2, gains.epsilon 0.9, max_tracking_ratio 0.5
+  const double fast = kTwoPi * 1.0;  // 1 Hz: the bound 2 (0.5 w)^2 = 19.7 does not bind
+  EXPECT_DOUBLE_EQ(rsl::round_epsilon(false, fast, o), 2.0);
+  EXPECT_DOUBLE_EQ(rsl::round_epsilon(true, fast, o), 0.9);
+  const double slow = kTwoPi * 0.22;  // 2 (0.5 w)^2 = 0.955
+  EXPECT_NEAR(rsl::round_epsilon(false, slow, o), 0.5 * slow * slow, 1e-12);
+  EXPECT_DOUBLE_EQ(rsl::round_epsilon(true, slow, o), 0.9);
+  const double slowest = kTwoPi * 0.2;  // 0.79: binds the settled rounds too
+  EXPECT_NEAR(rsl::round_epsilon(true, slowest, o), 0.5 * slowest * slowest, 1e-12);
+  // the loop's natural frequency sqrt(eps / 2) is then half the rhythm's
+  EXPECT_NEAR(std::sqrt(rsl::round_epsilon(false, slow, o) / 2.0), 0.5 * slow, 1e-12);
+  o.tuning.max_tracking_ratio = 1e9;
+  EXPECT_DOUBLE_EQ(rsl::round_epsilon(false, slow, o), 2.0);
+}
+
 TEST(RunRound, SamplesTheTailOnceAndReadsTheOscillatorsSpeed) {
   const double w = kTwoPi * 1.25;
   const Signal s = make(8.0, 100.0, 1, [&](double t, int) { return std::sin(w * t); });
@@ -522,6 +538,9 @@ TEST(LearnRsl, TheFinalRoundLearnsTheRecordingsLastWholePeriods) {
   const pcpg::RslRound& last = result.rounds.back();
   EXPECT_NE(last.decision.find("final round on the recording's last 3 whole periods"), std::string::npos) << last.decision;
   EXPECT_EQ(result.best_round, last.index);
+  // Only the final round holds its frequencies.
+  EXPECT_TRUE(last.frequency_held);
+  for (size_t r = 0; r + 1 < result.rounds.size(); ++r) EXPECT_FALSE(result.rounds[r].frequency_held) << r;
   const double period = kTwoPi / result.pattern->fundamental();
   EXPECT_NEAR(period / T, 1.0, 0.01);
   EXPECT_NEAR(last.loop_length, 3.0 * period, 1e-9);

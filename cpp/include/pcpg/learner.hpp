@@ -9,7 +9,7 @@
 //   d_i  = (w_i / w_0) th_0 - th_i
 //   x_i' = gamma (mu - r_i^2) x_i - w_i y_i + eps F_c + tau sin(d_i - p_i)   (no tau term for 0)
 //   y_i' = gamma (mu - r_i^2) y_i + w_i x_i
-//   w_i' = -eps F_c y_i / r_i
+//   w_i' = -eps F_c y_i / r_i            (0 with LearnerOptions::adapt_frequency false)
 //   a_i' = eta x_i F_c
 //   p_i' = sin(d_i - p_i)                                                  (p_0 = 0)
 //   c_c' = eta F_c
@@ -41,6 +41,9 @@ struct LearnerOptions {
   LearningGains gains{};
   Integrator integrator = Integrator::Euler;
   int reference_channel = 0;  ///< the reference is oscillator 0 of this channel
+  /// false: the frequencies are held (w_i' = 0); the error still pulls each oscillator's phase
+  /// through eps F in x_i', and the amplitudes and offsets learn as ever.
+  bool adapt_frequency = true;
 };
 
 /// Multi-channel oscillator pool. Construction allocates everything; step() allocates nothing,

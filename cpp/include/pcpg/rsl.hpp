@@ -47,6 +47,15 @@ struct RslTuning {
   int first_round_subharmonics = 3;
   /// Round 0 takes no fundamental slower than this fraction of its slowest suggestion.
   double first_round_floor = 0.75;
+  /// Every round's eps is at most 2 (this w)^2 for a rhythm at w rad/s (rsl::round_epsilon).
+  /// Linearised and averaged over a cycle, an adapting oscillator's phase error follows its
+  /// rhythm's tempo as a loop of natural frequency sqrt(eps / 2) (see
+  /// final_round_holds_frequency); this bound keeps that at most half the rhythm's own. With
+  /// first_round_epsilon 2 the loop's natural frequency is 1 rad/s, three quarters of a 0.22 Hz
+  /// rhythm: ten such cycles in 45 s with a third harmonic and a phase wandering +-0.15 rad threw
+  /// round 0's oscillators off to 0.03-0.37 Hz and the take was refused as having no periodic
+  /// component. It binds only below 0.32 Hz (0.21 Hz for eps 0.9).
+  double max_tracking_ratio = 0.5;
   // ---- Sampling a round -----------------------------------------------------------------
   /// The short tail (each oscillator's local frequency and phase): this many periods, at least
   /// short_tail_min s, at most short_tail_share of the round.
@@ -135,6 +144,21 @@ struct RslTuning {
   /// started from the last round; it is kept when it confirms the fundamental
   /// (confirm_fundamental).
   bool final_round = true;
+  /// The final round holds every oscillator's frequency at its harmonic of the settled
+  /// fundamental (LearnerOptions::adapt_frequency false); the error still pulls the phases
+  /// (eps F in x') and the amplitudes learn as ever. Adapting, an oscillator follows the tempo
+  /// like an under-damped phase-locked loop: for a unit-amplitude component its phase error,
+  /// linearised and averaged over a cycle, obeys psi'' = -(eps / 2) (psi + psi') + (the tempo's
+  /// change), natural frequency sqrt(eps / 2) (0.67 rad/s = 0.11 Hz at eps 0.9), damping ratio
+  /// sqrt(eps / 2) / 2 (0.34).
+  /// A person's tempo wanders at about that rate, and there the oscillator's phase error is
+  /// 1.5 times the wander; an amplitude learned against that phase comes out low by the cosine
+  /// of the error (a 45 s, 0.22 Hz lift whose phase wanders +-0.15 rad at 0.1 Hz: every
+  /// amplitude 3 % low, waveform error 0.032 against the Fourier fit's 0.007 at the same
+  /// period; held, 0.004). Held, the phase follows as a first-order loop, which never
+  /// overshoots. The final round learns the mean cycle of periods whose fundamental the rounds
+  /// settled, so nothing is lost; it confirms the fundamental by the phase speed it reads.
+  bool final_round_holds_frequency = true;
   // ---- Splicing the loop ----------------------------------------------------------------
   /// How each round's loop is spliced (pcpg::splice_loop, pcpg/metrics.hpp).
   SpliceOptions splice;
@@ -221,6 +245,7 @@ struct RslRound {
   double duration = 0.0;     ///< simulated s of the round
   double loop_start = 0.0, loop_length = 0.0;  ///< replayed window (s from the first sample)
   double epsilon = 0.0;
+  bool frequency_held = false;  ///< the frequencies were held (RslTuning::final_round_holds_frequency)
   Integrator integrator = Integrator::Euler;  ///< the round's integrator
   int reference_channel = 0;
   std::vector<std::vector<double>> start_frequencies;  ///< per channel, rad/s
