@@ -302,8 +302,12 @@ RoundSchedule schedule_round(int round, double period_guess, double loop_length,
   const double tail = round == 0 ? s.short_tail : std::max(s.short_tail, read);
   const double spacing = std::min(period_guess / t.samples_per_period, s.short_tail / t.samples_per_short_tail);
   s.chunks = std::clamp(static_cast<int>(std::ceil(tail / spacing)), t.min_samples, t.max_samples);
-  // Whole steps only, so that the learner's clock and the replay stay together.
-  s.chunk = std::max(1.0, std::round(tail / s.chunks / o.dt)) * o.dt;
+  // Whole steps only, so that the learner's clock and the replay stay together; rounded up, so
+  // that a tail of whole passes is never short of them, by a step or a fraction of one
+  // (read_oscillators would then find no whole pass in it and read the frequencies from the
+  // state, which lags a wandering tempo: a 45 s take's rounds alternated between 0.500 and
+  // 0.505 Hz).
+  s.chunk = std::max(1.0, std::ceil(tail / s.chunks / o.dt - 1e-9)) * o.dt;
   s.main_part = std::max(0.0, std::round((round_time - s.chunk * s.chunks) / o.dt)) * o.dt;
   s.round_time = s.main_part + s.chunk * s.chunks;
   s.short_count = std::clamp(static_cast<int>(std::lround(s.short_tail / s.chunk)), 2, s.chunks);

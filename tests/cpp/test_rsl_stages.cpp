@@ -284,6 +284,20 @@ TEST(ScheduleRound, WholeStepsAndWholePassesOfTheLoop) {
   EXPECT_NEAR(s1.round_time, o.round_periods * period, 0.05);
 }
 
+TEST(ScheduleRound, ATailOfOnePassIsNeverShortOfIt) {
+  // A 45 s take: a loop of twenty 2 s periods, longer than min_read_time, is read over one pass.
+  // Rounded to the nearest step the samples spanned 40.000 s of a 40.0003 s loop, and
+  // read_oscillators found no whole pass in the tail (the rounds' fundamental then alternated
+  // between 0.500 and 0.505 Hz).
+  pcpg::RslOptions o;
+  for (double loop : {40.0003, 39.9, 40.07, 12.345, 25.5}) {
+    const double period = loop / 20.0;
+    const auto s = rsl::schedule_round(1, period, loop, o);
+    EXPECT_GE(s.chunks * s.chunk, loop - 1e-9) << loop;
+    EXPECT_LT(s.chunks * s.chunk, loop + s.chunks * o.dt) << loop;
+  }
+}
+
 // ---- run_round, read_oscillators ----------------------------------------------------------
 
 TEST(RoundEpsilon, FastUntilSettledAndNeverFasterThanHalfTheRhythm) {
