@@ -189,6 +189,24 @@ def test_a_long_slow_take_whose_tempo_wanders_is_learned_with_its_amplitudes(wob
     assert amplitude == pytest.approx(1 - wobble**2 / 4 + wobble**4 / 64, abs=0.01)
 
 
+def test_the_final_round_follows_a_tempo_that_strays_from_a_steady_beat():
+    """A +5 % linear drift over 30 s strays about 0.7 rad from a steady beat: the mean cycle of its
+    last periods is smeared, and a final round holding its frequencies learns that smear (on
+    benchmarks/compare.py's drift, waveform error 0.15 against the cycle at the mean tempo, 0.073
+    adapting). Beyond hold_deviation the final round adapts, as the rounds did."""
+    t = np.arange(0.0, 30.0, 1 / 30)
+    f = 1.0 + 0.05 * t / t[-1]
+    phase = 2 * np.pi * np.concatenate([[0.0], np.cumsum(0.5 * (f[1:] + f[:-1]) * np.diff(t))])
+    ks, amps, phases = (1, 2, 3), (1.0, 0.5, 0.3), (0.0, 1.0, 2.0)
+    x = sum(a * np.sin(k * phase + p) for k, a, p in zip(ks, amps, phases))
+    result = pcpg.learn(t, x)
+    mean_w = phase[-1] / t[-1]
+    final = result.rounds[-1]
+    assert "final round" in final["decision"] and result.rounds[-2]["tempo_deviation"] > 0.5, final["decision"]
+    assert not any(r["frequency_held"] for r in result.rounds)
+    assert abs(result.pattern.fundamental / mean_w - 1) < 0.005
+
+
 @pytest.mark.parametrize("kind", ["constant", "noise", "ramp"])
 def test_signals_without_rhythm_are_rejected(kind):
     rng = np.random.default_rng(3)

@@ -208,7 +208,11 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
     lo.integrator = fastest * o.dt > o.rk4_above_phase_step ? Integrator::RK4 : o.integrator;
     rec.integrator = lo.integrator;
     lo.reference_channel = ref_channel;
-    lo.adapt_frequency = !(final_round && tune.final_round_holds_frequency);
+    // The final round holds the frequencies of a beat that stays near a steady one (RslTuning::
+    // final_round_holds_frequency, hold_deviation); a tempo that strays further it follows, as
+    // the rounds did.
+    const bool steady = !result->rounds.empty() && result->rounds.back().tempo_deviation <= tune.hold_deviation;
+    lo.adapt_frequency = !(final_round && steady && tune.final_round_holds_frequency);
     rec.frequency_held = !lo.adapt_frequency;
     // Fast frequency adaptation until the fundamental has settled, the given gains after; for a
     // slow rhythm slower still.

@@ -159,6 +159,17 @@ struct RslTuning {
   /// overshoots. The final round learns the mean cycle of periods whose fundamental the rounds
   /// settled, so nothing is lost; it confirms the fundamental by the phase speed it reads.
   bool final_round_holds_frequency = true;
+  /// ... when the round before it tracked the beat within this (rad) of a steady one
+  /// (RslRound::tempo_deviation). The mean cycle of the last whole periods is smeared by a
+  /// wandering phase (harmonic k by about J0(k d)), and a held round learns that mean; further
+  /// from a steady beat the final round adapts, as the rounds did. Measured on both sides: the
+  /// +-0.4 rad wanders of benchmarks/bench_wander.py (tracked 0.40-0.43 rad) are learned better
+  /// held (waveform error 0.059 against 0.205 at 0.22 Hz and 0.03 Hz), a +5 % linear drift over
+  /// 30 s (benchmarks/compare.py, tracked 0.73 rad) better adapting (0.073 against 0.150 against
+  /// its true cycle; the round before the final one had 0.012, and skipping the final round
+  /// beyond this deviation lost more on the shared takes: wave-left-hand_normal_001 0.044 to
+  /// 0.150).
+  double hold_deviation = 0.5;
   // ---- Splicing the loop ----------------------------------------------------------------
   /// How each round's loop is spliced (pcpg::splice_loop, pcpg/metrics.hpp).
   SpliceOptions splice;
