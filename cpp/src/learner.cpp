@@ -171,6 +171,7 @@ void Learner::derivative(const Stage& s, const double* teach, Stage& d) noexcept
   double w_ref = s.w[ref];
   if (std::abs(w_ref) < kMinFrequency) w_ref = w_ref < 0.0 ? -kMinFrequency : kMinFrequency;
   const double ratio_phase = th0 / w_ref;  // (w_i / w_0) th_0 = w_i * ratio_phase
+  const double w_gain = options_.adapt_frequency ? 1.0 : 0.0;  // held frequencies: w_i' = 0
 
   for (int c = 0; c < channels; ++c) {
     const int begin = first_[c], end = first_[c + 1];
@@ -179,9 +180,10 @@ void Learner::derivative(const Stage& s, const double* teach, Stage& d) noexcept
     const double F = teach[c] - q;
     d.c[c] = g.eta * F;
     const double epsF = g.epsilon * F;
-    oscillator_derivatives(end - begin, g.gamma, g.mu, epsF, options_.adapt_frequency ? epsF : 0.0, g.eta * F, g.tau, ratio_phase, s.x.data() + begin,
-                           s.y.data() + begin, s.w.data() + begin, s.p.data() + begin, d.x.data() + begin,
-                           d.y.data() + begin, d.w.data() + begin, d.a.data() + begin, d.p.data() + begin);
+    oscillator_derivatives(end - begin, g.gamma, g.mu, epsF, w_gain * epsF, g.eta * F, g.tau, ratio_phase,
+                           s.x.data() + begin, s.y.data() + begin, s.w.data() + begin, s.p.data() + begin,
+                           d.x.data() + begin, d.y.data() + begin, d.w.data() + begin, d.a.data() + begin,
+                           d.p.data() + begin);
     if (ref >= begin && ref < end) {  // the reference has no phase coupling
       const double x = s.x[ref], y = s.y[ref];
       d.x[ref] = g.gamma * (g.mu - (x * x + y * y)) * x - s.w[ref] * y + epsF;
