@@ -163,7 +163,7 @@ def sweeps(seed=0) -> dict:
     for tag, P in cases.items():
         row = {}
         for m in METHODS:
-            res = retarget_arms(P, method=m)
+            res = retarget_arms(P, method=m, frame_rate=30.0)
             fig = res.report()
             row[m] = figures(res.angles, res.joint_names, fig)
             del row[m]["at_limit"]
@@ -191,7 +191,7 @@ def timings() -> dict:
         best = np.inf
         for _ in range(3):
             t0 = time.perf_counter()
-            retarget_arms(P)
+            retarget_arms(P, frame_rate=30.0)
             best = min(best, time.perf_counter() - t0)
         out[tag] = {"frames": n, "seconds_best_of_3": round(best, 4)}
     return out

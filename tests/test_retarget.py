@@ -16,7 +16,9 @@ from pcpg.retarget import (
     mirror_angles,
     retarget_arms,
     retargeting_line,
+    _wrap,
     saturate,
+    smoothing_weights,
 )
 from pcpg.testing.recordings import body_points, random_arm_angles
 
@@ -267,6 +269,79 @@ def test_continuity_through_a_straight_elbow():
     # the per-frame formulas follow the noise of the undetermined angle
     old = retarget_arms(P, method="per-frame")
     assert _max_step_deg(old, "LElbowYaw") > 30.0
+
+
+def _straightening_elbow_take(rate, seconds=6.0):
+    """The left elbow straightens to 3 deg every 2 s while the plane it bends in turns +-50 deg:
+    ElbowYaw is undetermined near the straight poses and interpolated there."""
+    t = np.arange(0.0, seconds, 1.0 / rate)
+    s = 0.5 - 0.5 * np.cos(2 * np.pi * 0.5 * t)
+    upper = _direction(np.full(t.size, np.radians(20)), np.full(t.size, np.radians(-40)))
+    across = np.cross(upper, [0.0, 0.0, 1.0])
+    across /= np.linalg.norm(across, axis=1)[:, None]
+    turn = np.radians(50) * np.sin(2 * np.pi * 0.25 * t)
+    plane = np.cos(turn)[:, None] * across + np.sin(turn)[:, None] * np.cross(upper, across)
+    bend = np.radians(60) * (1 - s) + np.radians(3) * s
+    fore = np.cos(bend)[:, None] * upper + np.sin(bend)[:, None] * plane
+    return t, _left_arm_points(upper, fore)
+
+
+def test_the_same_motion_retargets_alike_at_any_frame_rate():
+    """The undetermined ElbowYaw is interpolated over the same time at 15 and 120 fps: the
+    smoothing and the cost of a jump between limits are set in time, not in frames. Counted per
+    frame, the 120 fps take was smoothed over an eighth of the time (5 deg RMS apart)."""
+    (t1, P1), (t2, P2) = _straightening_elbow_take(15.0), _straightening_elbow_take(120.0)
+    slow, fast = retarget_arms(P1, frame_rate=15.0), retarget_arms(P2, frame_rate=120.0)
+    assert slow.held["LElbowYaw"] > 0 and fast.held["LElbowYaw"] > 0
+    for joint in nao.LEFT_ARM:
+        d = np.degrees(np.abs(np.interp(t1, t2, _at(fast, joint)) - _at(slow, joint)))
+        assert d.max() < 0.5, (joint, d.max())
+    per_frame = retarget_arms(P2)  # no rate given: weighed as at 15 fps
+    d = np.degrees(np.interp(t1, t2, _at(per_frame, "LElbowYaw")) - _at(slow, "LElbowYaw"))
+    assert np.sqrt(np.mean(d**2)) > 2.0
+    for bad in (0.0, -30.0, float("nan")):
+        with pytest.raises(ValueError, match="frame_rate"):
+            retarget_arms(P1, frame_rate=bad)
+
+
+def test_a_stay_beyond_the_far_limit_is_decided_alike_at_any_frame_rate():
+    """The wanted angle crosses the point opposite the range and stays 0.5 s nearer the other
+    limit: resting at the limit it entered by costs more per second than the two moves between
+    the limits cost once. Weighed in time, the choice is the same at 15 and 120 fps (it stays);
+    weighed per frame, the 120 fps take would move there and back."""
+    lo, hi = nao.position_limits(["LElbowYaw"])
+    lo, hi = float(lo[0]), float(hi[0])
+
+    def wanted(rate):
+        t = np.arange(0.0, 1.5, 1.0 / rate)
+        return np.radians(np.interp(t, [0.0, 0.3, 0.5, 1.0, 1.2, 1.5], [100, 100, 200, 200, 100, 100]))
+
+    for rate in (15.0, 120.0):
+        a = wanted(rate)
+        sat, _ = saturate(a, lo, hi, jump_weight=smoothing_weights(rate)[1])
+        assert np.all(sat[_wrap(a) > hi] == hi) and np.all(sat[_wrap(a) < lo] == hi), rate
+    sat, _ = saturate(wanted(120.0), lo, hi, jump_weight=1.0)
+    assert np.any(sat == lo)
+
+
+def test_a_position_table_loads_to_the_same_angles_at_any_frame_rate(tmp_path):
+    """Through the loader (resampling, 6 Hz low-pass, retargeting at the table's own rate)."""
+    from pcpg.testing.recordings import write_positions
+
+    from pcpg.loaders import load_demonstration
+
+    names = {p: p for p in ("LShoulder", "RShoulder", "LElbow", "RElbow", "LWrist", "RWrist", "Hips")}
+    demos = []
+    for rate in (15.0, 120.0):
+        t, P = _straightening_elbow_take(rate)
+        path = tmp_path / f"take{rate:.0f}.csv"
+        write_positions(path, t, P, names)
+        demos.append(load_demonstration(path, trim=False))
+    slow, fast = demos
+    assert fast.sample_rate == pytest.approx(120.0) and slow.sample_rate == pytest.approx(15.0)
+    j = slow.joint_names.index("LElbowYaw")
+    d = np.degrees(np.abs(np.interp(slow.time, fast.time, fast.angles[:, j]) - slow.angles[:, j]))
+    assert np.sqrt(np.mean(d**2)) < 0.5 and d.max() < 2.0, (np.sqrt(np.mean(d**2)), d.max())
 
 
 @pytest.mark.parametrize("azimuth_deg", [80.0, 85.0, 95.0, 100.0])

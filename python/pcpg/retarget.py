@@ -231,7 +231,11 @@ def _hold(angle: np.ndarray, held: np.ndarray) -> np.ndarray:
 # Continuous retargeting (see the module docstring)
 _WELL_DEFINED = 0.6  # conditioning (|cos ShoulderRoll|, |sin ElbowRoll|) from which an angle is exact
 _PIN = 1e6  # smoother weight of a well-defined sample: kept as computed
-_SMOOTH = 4.0  # smoother weight of a squared step between frames (units of a well-defined sample)
+_SMOOTH = 4.0  # smoother weight of a squared step between frames at _SMOOTH_RATE (units of a well-defined sample)
+# frame rate (Hz) at which _SMOOTH and a jump weight of 1 apply, other rates scaled to it: the 15 fps
+# depth-camera clips, whose tracking glitches the smoother must bridge (at a quarter of the step
+# weight, a11_s08_e02's ElbowYaw steps 95 deg where the forearm turned 18 deg)
+_SMOOTH_RATE = 15.0
 _ARM = ("ShoulderPitch", "ShoulderRoll", "ElbowYaw", "ElbowRoll")
 
 
@@ -315,6 +319,10 @@ def _smooth(x: np.ndarray, cond: np.ndarray, lam: float = _SMOOTH, well: float =
     variance of an angle whose sensitivity to the measured direction is ``cond``. An undetermined
     angle is thus interpolated from its determined neighbours, continuously, instead of following
     noise. One banded solve: O(T).
+
+    ``lam`` is per frame. The sums sample ``int w (z - x)^2 dt + c int z'^2 dt`` once per frame, so
+    the same smoothing in time at another frame rate is ``lam (rate / _SMOOTH_RATE)^2``
+    (:func:`smoothing_weights`).
     """
     poor = cond < well
     if x.size < 3 or not poor.any():
@@ -329,7 +337,25 @@ def _smooth(x: np.ndarray, cond: np.ndarray, lam: float = _SMOOTH, well: float =
     return solveh_banded(ab, w * x, check_finite=False)
 
 
-def continuous_arm_angles(upper: np.ndarray, fore: np.ndarray, side: str, *, min_cond: float = 0.1) -> dict:
+def smoothing_weights(frame_rate: float | None) -> tuple[float, float]:
+    """``(lam, jump_weight)`` of :func:`_smooth` and :func:`saturate` for a recording at ``frame_rate``.
+
+    Both act in time, not in frames: the smoother's step weight grows with the square of the
+    rate, and a jump, charged once, weighs as many frames more as a second holds (each frame's
+    distance from the limit is charged once per frame). At ``_SMOOTH_RATE`` (and for None) they are
+    ``_SMOOTH`` and 1, so a take resampled to another rate is retargeted to the same angles.
+    """
+    if frame_rate is None:
+        return _SMOOTH, 1.0
+    if not (np.isfinite(frame_rate) and frame_rate > 0):
+        raise ValueError(f"frame_rate must be a positive number of frames per second, got {frame_rate!r}")
+    k = float(frame_rate) / _SMOOTH_RATE
+    return _SMOOTH * k * k, k
+
+
+def continuous_arm_angles(
+    upper: np.ndarray, fore: np.ndarray, side: str, *, min_cond: float = 0.1, frame_rate: float | None = None
+) -> dict:
     """NAO angles of one arm, continuous over time and within the limits.
 
     Parameters
@@ -343,6 +369,9 @@ def continuous_arm_angles(upper: np.ndarray, fore: np.ndarray, side: str, *, min
         An angle counts as undetermined (``held``; its excess is not reported) where its
         conditioning (``|cos ShoulderRoll|`` for ShoulderPitch, ``|sin ElbowRoll|`` for ElbowYaw)
         is below this.
+    frame_rate : float, optional
+        Frames per second of the recording: the smoothing of the undetermined angles and the cost
+        of a jump between limits are set in time (:func:`smoothing_weights`); None is 15 fps.
 
     Returns
     -------
@@ -353,25 +382,26 @@ def continuous_arm_angles(upper: np.ndarray, fore: np.ndarray, side: str, *, min
     """
     names = [side + j for j in _ARM]
     lo, hi = nao.position_limits(names)
+    lam, jump = smoothing_weights(frame_rate)
     u = _unit(np.asarray(upper, dtype=float))
     f = _unit(np.asarray(fore, dtype=float))
     # 1. ShoulderPitch: the direction of u around the torso y axis; exact where the arm is not
     #    sideways, saturated with hysteresis, interpolated where it is sideways
     cond_p = np.hypot(u[:, 0], u[:, 2])
-    p_sat, p_exc = saturate(np.arctan2(-u[:, 2], u[:, 0]), lo[0], hi[0], cond_p)
-    p = np.clip(_smooth(p_sat, cond_p), lo[0], hi[0])
+    p_sat, p_exc = saturate(np.arctan2(-u[:, 2], u[:, 0]), lo[0], hi[0], cond_p, jump_weight=jump)
+    p = np.clip(_smooth(p_sat, cond_p, lam), lo[0], hi[0])
     # 2. ShoulderRoll: the best for that pitch (u seen in the pitched frame), saturated
     cp, sp = np.cos(p), np.sin(p)
-    r, r_exc = saturate(np.arctan2(u[:, 1], cp * u[:, 0] - sp * u[:, 2]), lo[1], hi[1])
+    r, r_exc = saturate(np.arctan2(u[:, 1], cp * u[:, 0] - sp * u[:, 2]), lo[1], hi[1], jump_weight=jump)
     # 3. ElbowYaw: the forearm in NAO's upper-arm frame, exact where the elbow is bent
     g = np.einsum("tji,tj->ti", _rot_y(p) @ _rot_z(r), f)
     sgn = -1.0 if side == "L" else 1.0
     cond_y = np.hypot(g[:, 1], g[:, 2])
-    y_sat, y_exc = saturate(np.arctan2(sgn * g[:, 2], sgn * g[:, 1]), lo[2], hi[2], cond_y)
-    y = np.clip(_smooth(y_sat, cond_y), lo[2], hi[2])
+    y_sat, y_exc = saturate(np.arctan2(sgn * g[:, 2], sgn * g[:, 1]), lo[2], hi[2], cond_y, jump_weight=jump)
+    y = np.clip(_smooth(y_sat, cond_y, lam), lo[2], hi[2])
     # 4. ElbowRoll: the best for that yaw, signed, saturated
     cy, sy = np.cos(y), np.sin(y)
-    e, e_exc = saturate(np.arctan2(g[:, 1] * cy + g[:, 2] * sy, g[:, 0]), lo[3], hi[3])
+    e, e_exc = saturate(np.arctan2(g[:, 1] * cy + g[:, 2] * sy, g[:, 0]), lo[3], hi[3], jump_weight=jump)
     pitch_held = cond_p < min_cond
     yaw_held = cond_y < min_cond
     p_exc = np.where(pitch_held, 0.0, p_exc)
@@ -607,6 +637,7 @@ def retarget_arms(
     wrist: bool = True,
     yaw_min_sin: float = 0.1,
     method: str = "continuous",
+    frame_rate: float | None = None,
 ) -> RetargetResult:
     """NAO arm angles from human arm positions.
 
@@ -635,6 +666,9 @@ def retarget_arms(
         ``"continuous"`` (see the module docstring); ``"per-frame"`` is the former method (the
         formulas of :func:`arm_angles` frame by frame, then clipping), kept to measure against:
         it flips branches and jumps.
+    frame_rate : float, optional
+        Frames per second of ``points``. The continuous method smooths and saturates in time, so
+        the same motion gives the same angles at any frame rate; None is taken as 15 fps.
     """
     if method not in ("continuous", "per-frame"):
         raise ValueError(f"method must be 'continuous' or 'per-frame', got {method!r}")
@@ -665,7 +699,7 @@ def retarget_arms(
         upper_t = np.einsum("tji,tj->ti", frames, upper)
         fore_t = np.einsum("tji,tj->ti", frames, fore)
         if method == "continuous":
-            sol = continuous_arm_angles(upper_t, fore_t, hside, min_cond=yaw_min_sin)
+            sol = continuous_arm_angles(upper_t, fore_t, hside, min_cond=yaw_min_sin, frame_rate=frame_rate)
             ang, want, held, pheld = sol["angles"], sol["wanted"], sol["yaw_held"], sol["pitch_held"]
         else:
             want, held, pheld = arm_angles(upper_t, fore_t, hside, yaw_min_sin=yaw_min_sin)

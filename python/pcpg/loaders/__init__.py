@@ -422,7 +422,7 @@ def points_to_demonstration(
     unit = units or rec.units or _detect_units(width)
     detected_up = _detect_up(pts)
     try:
-        res = retarget_arms(pts, arms=arms, mirror=mirror, up_axis=up, sides="labels", wrist=wrist)
+        res = retarget_arms(pts, arms=arms, mirror=mirror, up_axis=up, sides="labels", wrist=wrist, frame_rate=rate)
     except ValueError as exc:
         raise DemonstrationError(f"cannot retarget: {exc}; pass up_axis= (the vertical axis of the file)", path=path) from None
     angles = res.angles
