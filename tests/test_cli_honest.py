@@ -172,7 +172,7 @@ def test_every_loader_option_the_readme_documents_is_a_learn_and_learn_batch_fla
     for command in ("learn", "learn-batch"):
         r = run(command, "--help")
         for flag in ("--frame-rate", "--up-axis", "--units", "--min-confidence", "--angle-units", "--time-units",
-                     "--format", "--arms", "--mirror"):
+                     "--joint-map", "--format", "--arms", "--mirror"):
             assert flag in r.stdout, (command, flag)
 
 
@@ -193,6 +193,34 @@ def test_a_message_names_the_flag_on_the_command_line_and_the_keyword_in_python(
     odd.write_text("1 2 3\n4 5 6\n")
     r = run("learn", odd, "-o", tmp_path / "q.json")
     assert r.returncode == 1 and "pass --format" in r.stderr and "format=" not in r.stderr
+
+
+def test_the_joint_map_flag_names_the_joints_the_name_table_does_not_know(tmp_path):
+    from pcpg.testing.recordings import body_points, write_positions
+
+    t = np.arange(300) / 30.0
+    s = np.sin(2 * np.pi * 0.8 * t)[:, None]
+    left = np.array([0.5, 0.4, -0.3, -1.0]) + s * [0.4, 0.2, 0.0, 0.3]
+    P = body_points(left, left * [1, -1, -1, -1])
+    cols = {"SHOU_L": "LShoulder", "SHOU_R": "RShoulder", "LeftForeArm": "LElbow", "LeftHand": "LWrist",
+            "RightForeArm": "RElbow", "RightHand": "RWrist", "Hips": "Hips"}  # fmt: skip
+    table = tmp_path / "odd-names.csv"
+    write_positions(table, t, P, cols)
+    r = run("learn", table, "-o", tmp_path / "p.json")
+    assert r.returncode == 1 and "not recognised in the file: SHOU_L, SHOU_R" in r.stderr and "pass --joint-map" in r.stderr
+    r = run("learn", table, "--joint-map", "SHOU_L=LShoulder,SHOU_R=LeftShoulder", "-o", tmp_path / "p.json")
+    assert r.returncode == 1 and "--joint-map must map 'SHOU_R' to one of pcpg's points" in r.stderr, r.stderr
+    r = run("learn", table, "--joint-map", "SHOU_L", "-o", tmp_path / "p.json")
+    assert r.returncode == 2 and "'SHOU_L' is not NAME=POINT" in r.stderr
+    for given in ("SHOU_L=LShoulder, SHOU_R=RShoulder", "map.json"):
+        (tmp_path / "map.json").write_text('{"SHOU_L": "LShoulder", "SHOU_R": "RShoulder"}')
+        r = run("learn", table, "--joint-map", tmp_path / given if given.endswith(".json") else given,
+                "-o", tmp_path / "p.json")
+        assert r.returncode == 0, r.stderr
+        assert pcpg.Pattern.load(tmp_path / "p.json").frequency_hz == pytest.approx(0.8, rel=0.01)
+    (tmp_path / "bad.json").write_text("[1, 2]")
+    r = run("learn", table, "--joint-map", tmp_path / "bad.json", "-o", tmp_path / "p.json")
+    assert r.returncode == 2 and "must hold a JSON object" in r.stderr
 
 
 def test_the_angle_units_flag_reads_degrees(tmp_path):

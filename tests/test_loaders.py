@@ -286,6 +286,65 @@ def test_position_table_joint_map_and_missing_joints(tmp_path):
     assert_close_deg(d, "R", right, 1.0)
 
 
+def _plug_in_gait(P, n, *, lost=()):
+    """Plug-in Gait skin markers of the body points P: each wrist as a pair of markers 2.5 cm either
+    side of it, the pelvis as four markers around the hips; ``lost`` frames lose LWRB (zeros)."""
+    M = {}
+    for s in "LR":
+        M[s + "SHO"], M[s + "ELB"], M[s + "FIN"] = P[s + "Shoulder"], P[s + "Elbow"], P[s + "Hand"]
+        across = np.array([0.0, 0.025, 0.0])
+        M[s + "WRA"], M[s + "WRB"] = P[s + "Wrist"] + across, P[s + "Wrist"] - across
+    for name, off in (("LASI", [0.1, 0.12, 0]), ("RASI", [0.1, -0.12, 0]), ("LPSI", [-0.1, 0.05, 0]), ("RPSI", [-0.1, -0.05, 0])):
+        M[name] = P["Hips"] + off
+    M["C7"], M["STRN"] = P["Neck"] + [-0.05, 0, 0], P["Spine"] + [0.1, 0, 0]
+    M["LWRB"] = M["LWRB"].copy()
+    M["LWRB"][list(lost)] = 0.0
+    return M
+
+
+def test_position_table_with_plug_in_gait_markers(tmp_path):
+    """An optical mocap table names skin markers (Vicon's Plug-in Gait): LSHO, LELB, the wrist pair
+    LWRA/LWRB (averaged), the pelvis markers (averaged into Hips). A marker pair that loses one
+    marker is missing there, not shifted by half the pair's width, and the gap is filled."""
+    n = 120
+    t = np.arange(n) / 120
+    left, right = smooth_arms(t, seed=3)
+    P = body_points(left, right, up_axis="+y", unit="m")
+    M = _plug_in_gait(P, n, lost=range(40, 46))
+    f = tmp_path / "vicon.csv"
+    write_positions(f, t, M, {k: k for k in M})
+    rec = load_points(f)
+    assert rec.source["joint_map"]["LWRA"] == rec.source["joint_map"]["LWRB"] == "LWrist"
+    assert {rec.source["joint_map"][k] for k in ("LASI", "RASI", "LPSI", "RPSI")} == {"Hips"}
+    assert np.allclose(rec.points["RWrist"], P["RWrist"], atol=1e-6)
+    assert np.allclose(rec.points["Hips"], P["Hips"], atol=1e-6)
+    assert np.all(rec.confidence["LWrist"][40:46] == 0) and np.all(rec.confidence["LWrist"][:40] == 1)
+    d = load_demonstration(f, **raw())
+    assert d.cleaning["filled"]["LWrist"] == 6
+    assert_close_deg(d, "L", left, 1.0)
+    assert_close_deg(d, "R", right, 1.0)
+
+
+def test_joint_map_points_are_checked_and_unknown_names_are_listed(tmp_path):
+    n = 30
+    t = np.arange(n) / 30
+    left, right = smooth_arms(t)
+    P = body_points(left, right)
+    cols = {"SHOU_L": "LShoulder", "SHOU_R": "RShoulder", "LeftForeArm": "LElbow", "LeftHand": "LWrist",
+            "RightForeArm": "RElbow", "RightHand": "RWrist", "Hips": "Hips"}  # fmt: skip
+    f = tmp_path / "p.csv"
+    write_positions(f, t, P, cols)
+    with pytest.raises(DemonstrationError, match=r"no LShoulder positions .*not recognised in the file: SHOU_L, SHOU_R\)") as e:
+        load_demonstration(f)
+    assert str(f) in str(e.value)
+    with pytest.raises(DemonstrationError, match=r"joint_map must map 'SHOU_L' to one of pcpg's points .* not 'LeftShoulder'"):
+        load_demonstration(f, joint_map={"SHOU_L": "LeftShoulder"})
+    with pytest.raises(DemonstrationError, match="joint_map must map file joint names to points, got list"):
+        load_demonstration(f, joint_map=["SHOU_L"])
+    d = load_demonstration(f, joint_map={"SHOU_L": "LShoulder", "SHOU_R": "RShoulder"}, **raw())
+    assert_close_deg(d, "L", left, 1.0)
+
+
 def test_position_table_without_time_column_needs_frame_rate(tmp_path):
     n = 20
     left, right = smooth_arms(np.arange(n) / 30)

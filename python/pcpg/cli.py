@@ -378,7 +378,7 @@ def learning_options(args):
 #: :func:`pcpg.load_demonstration` -> flag); messages that name the keyword name the flag instead.
 LOADER_FLAGS = {"format": "--format", "arms": "--arms", "mirror": "--mirror", "frame_rate": "--frame-rate",
                 "up_axis": "--up-axis", "units": "--units", "min_confidence": "--min-confidence",
-                "angle_units": "--angle-units", "time_units": "--time-units"}
+                "angle_units": "--angle-units", "time_units": "--time-units", "joint_map": "--joint-map"}
 
 
 def cli_message(message: str) -> str:
@@ -410,15 +410,43 @@ def add_loader_arguments(p: argparse.ArgumentParser) -> None:
                    help="a point tracked with a lower confidence counts as missing (default: 0.5)")
     g.add_argument("--angle-units", choices=("rad", "deg"), help="unit of an angle table (default: rad)")
     g.add_argument("--time-units", choices=("s", "ms", "us"), help="unit of the timestamps (default: detected)")
+    g.add_argument("--joint-map", type=_joint_map, metavar="NAME=POINT,...|FILE.json",
+                   help="file joint names -> pcpg's points (LShoulder, LElbow, LWrist, ..., Hips, Spine) for names the "
+                        "name table does not know, e.g. SHOU_L=LShoulder,SHOU_R=RShoulder; or a JSON object in a file")
 
 
 def loader_options(args) -> dict:
     """Keyword options of :func:`pcpg.load_demonstration` from the flags of :func:`add_loader_arguments`."""
     out = {}
-    for name in ("frame_rate", "up_axis", "units", "min_confidence", "angle_units", "time_units"):
+    for name in ("frame_rate", "up_axis", "units", "min_confidence", "angle_units", "time_units", "joint_map"):
         value = getattr(args, name, None)
         if value is not None:
             out[name] = value
+    return out
+
+
+def _joint_map(text: str) -> dict:
+    """``NAME=POINT,NAME=POINT`` or the path of a JSON object of the same; the points are checked
+    by the loader (its message names the entry)."""
+    import json
+    from pathlib import Path
+
+    if text.lower().endswith(".json"):
+        try:
+            value = json.loads(Path(text).read_text(encoding="utf-8"))
+        except OSError as exc:
+            raise argparse.ArgumentTypeError(f"cannot read {text}: {exc.strerror or exc}") from None
+        except ValueError as exc:
+            raise argparse.ArgumentTypeError(f"{text} is not JSON: {exc}") from None
+        if not isinstance(value, dict):
+            raise argparse.ArgumentTypeError(f"{text} must hold a JSON object of file name -> point")
+        return value
+    out = {}
+    for item in text.split(","):
+        name, eq, point = item.partition("=")
+        if not eq or not name.strip() or not point.strip():
+            raise argparse.ArgumentTypeError(f"{item!r} is not NAME=POINT (e.g. SHOU_L=LShoulder)")
+        out[name.strip()] = point.strip()
     return out
 
 

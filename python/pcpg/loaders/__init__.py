@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import os
 import re
+from collections.abc import Mapping
 
 import numpy as np
 
@@ -29,7 +30,7 @@ from ._common import MIN_FRAMES, PointRecording, data_lines, is_number, read_tex
 from .bvh import read_bvh
 from .kinect import N_COLUMNS, parse_kinect_v1
 from .msr import parse_msr3d
-from .names import resolve_names
+from .names import CANONICAL_POINTS, resolve_names, unmatched_names
 from .tables import TIME_NAMES, parse_angles, parse_positions, played_columns
 
 __all__ = ["load_demonstration", "load_points", "detect_format", "points_to_demonstration", "FORMATS", "PointRecording", "resolve_names"]
@@ -107,6 +108,7 @@ def _resolve_format(format, path, text):
 def load_points(path, format=None, *, frame_rate=None, joint_map=None, time_units=None, units=None, up_axis=None) -> PointRecording:
     """Read a position recording (any format but ``"angles"``) without cleaning or retargeting."""
     p = os.fspath(path)
+    _check_joint_map(joint_map, p)
     if format is not None and str(format).lower() == "bvh":
         fmt = "bvh"
         text = None
@@ -127,6 +129,31 @@ def load_points(path, format=None, *, frame_rate=None, joint_map=None, time_unit
         rec.source["joint_map_ignored"] = True
     rec.source["path"] = p
     return rec
+
+
+def _check_joint_map(joint_map, path) -> None:
+    """A joint_map maps file names (str) to canonical points; anything else is an error now, not
+    a point that silently never arrives."""
+    if joint_map is None:
+        return
+    if not isinstance(joint_map, Mapping):
+        raise DemonstrationError(f"joint_map must map file joint names to points, got {type(joint_map).__name__}", path=path)
+    for name, point in joint_map.items():
+        if not isinstance(name, str) or point not in CANONICAL_POINTS:
+            raise DemonstrationError(f"joint_map must map {name!r} to one of pcpg's points ({', '.join(CANONICAL_POINTS)}), "
+                                     f"not {point!r}", path=path)
+
+
+def _unrecognised(rec) -> str:
+    """`` (the file's joints: A, B, ...; none recognised)``-style note for a missing point."""
+    joints = rec.source.get("joints")
+    if not joints:
+        return ""
+    left = unmatched_names(joints, rec.source.get("joint_map", {}))
+    if not left:
+        return ""
+    shown = ", ".join(left[:12]) + (f" and {len(left) - 12} more" if len(left) > 12 else "")
+    return f"; not recognised in the file: {shown}"
 
 
 def _located(path, func, *args):
@@ -327,7 +354,7 @@ def points_to_demonstration(
     for req in ("LShoulder", "RShoulder"):
         if req not in pts:
             raise DemonstrationError(
-                f"no {req} positions (points found: {', '.join(sorted(pts)) or 'none'}); "
+                f"no {req} positions (points found: {', '.join(sorted(pts)) or 'none'}{_unrecognised(rec)}); "
                 "name the joints as in docs/formats.md or pass joint_map=",
                 path=path,
             )
@@ -354,7 +381,7 @@ def points_to_demonstration(
         if r not in pts:
             raise DemonstrationError(
                 f"no {r} positions for the {'mirrored ' if mirror else ''}{arms} arm(s) "
-                f"(points found: {', '.join(sorted(pts))}); pass joint_map= or choose arms=",
+                f"(points found: {', '.join(sorted(pts))}{_unrecognised(rec)}); pass joint_map= or choose arms=",
                 path=path,
             )
     report.invalid = {k: int((~v).sum()) for k, v in valid.items()}

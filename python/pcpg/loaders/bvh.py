@@ -21,7 +21,7 @@ import numpy as np
 
 from ..errors import DemonstrationError
 from ._common import MIN_FRAMES, PointRecording, parse_floats, read_text
-from .names import resolve_names
+from .names import combine_points, resolve_names
 
 __all__ = ["BvhJoint", "BvhData", "parse_bvh", "read_bvh", "bvh_positions"]
 
@@ -252,7 +252,7 @@ def read_bvh(path, *, joint_map=None, frame_rate=None, units=None, up_axis=None)
     if frame_rate is None and not MIN_RATE <= rate <= MAX_RATE:
         raise DemonstrationError(f"Frame Time {data.frame_time:g} s is {rate:.3g} frames per second, outside the "
                                  f"{MIN_RATE:g}-{MAX_RATE:g} fps pcpg reads; give frame_rate=", path=path)
-    points = {p: world[n] for n, p in mapping.items()}
+    points, _ = combine_points(mapping, lambda name: world[name])
     return PointRecording(
         time=np.arange(F) / rate,
         points=points,

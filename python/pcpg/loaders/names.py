@@ -25,15 +25,24 @@ Hip, UpLeg, UpperLeg, Thigh        Hip
 Unsided names: ``Hips``, ``HipCenter``, ``Pelvis``, ``SpineBase``, ``Root`` -> Hips; ``Spine``,
 ``SpineMid``, ``Spine01`` -> Spine (the first one listed wins); ``Neck``, ``ShoulderCenter``,
 ``SpineShoulder``, ``Neck01`` -> Neck; ``Head`` -> Head. The Kinect SDK names ``ShoulderLeft``,
-``ElbowLeft``, ``WristLeft``, ``HandLeft``, ``HipLeft`` follow from the rules. A user ``joint_map``
-(file name -> canonical point) overrides the table.
+``ElbowLeft``, ``WristLeft``, ``HandLeft``, ``HipLeft`` follow from the rules.
+
+Optical motion capture tables name skin markers, not joints. The Plug-in Gait marker set (Vicon,
+and most C3D exports) is read as: ``LSHO`` (acromion) -> LShoulder, ``LELB`` (lateral epicondyle)
+-> LElbow, ``LWRA`` and ``LWRB`` (the two sides of the wrist) -> LWrist, their midpoint when both
+are present, ``LFIN`` -> LHand; the pelvis markers ``LASI``, ``RASI``, ``LPSI``, ``RPSI`` -> Hips,
+their mean; ``C7`` or ``CLAV`` -> Neck; ``STRN`` or ``T10`` -> Spine. A marker sits a few
+centimetres off the joint centre, which turns a 30 cm upper arm by a few degrees.
+
+A user ``joint_map`` (file name -> canonical point) overrides the table; several file names mapped
+to one point are averaged (as the marker pairs above).
 """
 
 from __future__ import annotations
 
 import re
 
-__all__ = ["resolve_names", "CANONICAL_POINTS"]
+__all__ = ["resolve_names", "combine_points", "unmatched_names", "CANONICAL_POINTS"]
 
 CANONICAL_POINTS = (
     "LShoulder", "LElbow", "LWrist", "LHand", "LClavicle", "LHip",
@@ -47,6 +56,13 @@ _CENTRE = {
     "neck": "Neck", "shouldercenter": "Neck", "shouldercentre": "Neck", "spineshoulder": "Neck", "neck01": "Neck",
     "neck1": "Neck", "head": "Head",
 }  # fmt: skip
+
+# Plug-in Gait skin markers: sided parts and the unsided torso markers; the wrist pair and the
+# pelvis markers are averaged into their point
+_MARKER_PART = {"sho": "Shoulder", "elb": "Elbow", "wra": "Wrist", "wrb": "Wrist", "fin": "Hand"}
+_PELVIS_MARKERS = {"asi", "psi"}
+_WRIST_MARKERS = {"wra", "wrb"}
+_MARKER_CENTRE = {"c7": "Neck", "clav": "Neck", "strn": "Spine", "t10": "Spine"}
 
 _HAND_END = {"handtip", "handend", "handmiddle1", "handindex1", "fingerbase", "fingers", "handsite", "handthumb1"}
 _ELBOW = {"forearm", "lowerarm", "elbow"}
@@ -89,21 +105,25 @@ def split_side(name: str) -> tuple[str | None, str]:
 def resolve_names(names, joint_map=None) -> dict[str, str]:
     """Map file joint names to canonical points; names that map to nothing are left out.
 
-    ``joint_map`` (file name -> canonical point) takes precedence. When two file names map to the
-    same point the first one wins.
+    ``joint_map`` (file name -> canonical point) takes precedence; the names it maps to one point
+    all map there (their positions are averaged, :func:`combine_points`). Of the names the table
+    maps to one point the first one wins, except the marker pairs of the module docstring
+    (``LWRA``/``LWRB`` -> LWrist, the pelvis markers -> Hips), which are averaged.
     """
     joint_map = dict(joint_map or {})
     out: dict[str, str] = {}
     taken: set[str] = set()
 
-    def put(name, point):
-        if point not in taken:
+    def put(name, point, averaged=False):
+        # averaged: a marker of a pair; it joins the point when only such markers hold it so far
+        if point not in taken or (averaged and _averaged_by_table(out, point)):
             out[name] = point
             taken.add(point)
 
     for n, p in joint_map.items():
         if n in names:
-            put(n, p)
+            out[n] = p
+    taken.update(out.values())
     split = {n: split_side(n) for n in names if n not in out}
     parts = {"L": set(), "R": set()}
     for side, part in split.values():
@@ -113,6 +133,11 @@ def resolve_names(names, joint_map=None) -> dict[str, str]:
         if side is None:
             if part in _CENTRE:
                 put(n, _CENTRE[part])
+            elif part in _MARKER_CENTRE:
+                put(n, _MARKER_CENTRE[part])
+            continue
+        if part in _PELVIS_MARKERS:
+            put(n, "Hips", averaged=True)
             continue
         have = parts[side]
         has_upper = bool(have & {"arm", "upperarm"})
@@ -133,6 +158,48 @@ def resolve_names(names, joint_map=None) -> dict[str, str]:
             point = "Hand"
         elif part in _HIP:
             point = "Hip"
+        elif part in _MARKER_PART:
+            point = _MARKER_PART[part]
         if point is not None:
-            put(n, side + point)
+            put(n, side + point, averaged=part in _WRIST_MARKERS)
     return out
+
+
+def _averaged_by_table(mapping: dict[str, str], point: str) -> bool:
+    """Whether every name already mapped to ``point`` is one of the table's averaged markers."""
+    names = [n for n, p in mapping.items() if p == point]
+    if not names:
+        return False
+    for n in names:
+        side, part = split_side(n)
+        if part not in _PELVIS_MARKERS | _WRIST_MARKERS:
+            return False
+    return True
+
+
+def combine_points(mapping: dict[str, str], positions, tracked=None):
+    """Positions per canonical point from the file's names: ``positions(name)`` (T, 3), and
+    ``tracked(name)`` (T,) bool (default: every sample). A point several names map to is their
+    mean where all of them are tracked and missing elsewhere (a marker pair that loses one marker
+    would jump by half their distance). Returns ``(points, tracked)`` dicts keyed by point."""
+    by_point: dict[str, list[str]] = {}
+    for name, point in mapping.items():
+        by_point.setdefault(point, []).append(name)
+    points, ok = {}, {}
+    for point, names in by_point.items():
+        xyz = [positions(n) for n in names]
+        good = [tracked(n) if tracked is not None else None for n in names]
+        points[point] = xyz[0] if len(xyz) == 1 else sum(xyz) / len(xyz)
+        if good[0] is None:
+            ok[point] = None
+        else:
+            both = good[0].copy()
+            for g in good[1:]:
+                both &= g
+            ok[point] = both
+    return points, ok
+
+
+def unmatched_names(names, mapping) -> list[str]:
+    """The file's names the table (and the joint_map) left out, in file order."""
+    return [n for n in names if n not in mapping]

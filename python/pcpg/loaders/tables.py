@@ -16,7 +16,7 @@ import numpy as np
 from .. import nao
 from ..errors import DemonstrationError
 from ._common import MIN_FRAMES, PointRecording, data_lines, parse_floats, read_text, split_fields, timestamps_to_seconds
-from .names import resolve_names
+from .names import combine_points, resolve_names
 
 __all__ = ["parse_positions", "read_positions", "parse_angles", "read_angles", "played_columns", "TIME_NAMES"]
 
@@ -86,11 +86,12 @@ def parse_positions(text: str, path=None, *, joint_map=None, frame_rate=None, ti
     data = np.asarray([parse_floats(f[first:], path, ln) for ln, f in rows]).reshape(T, -1)
     data = np.column_stack([np.zeros(T)] * first + [data]) if first else data
     mapping = resolve_names(order, joint_map)
-    points, confidence = {}, {}
-    for name, point in mapping.items():
-        xyz = data[:, [cols[name]["x"], cols[name]["y"], cols[name]["z"]]]
-        points[point] = xyz
-        confidence[point] = np.where(np.all(xyz == 0, axis=1), 0.0, 1.0)
+
+    def xyz(name):
+        return data[:, [cols[name]["x"], cols[name]["y"], cols[name]["z"]]]
+
+    points, tracked = combine_points(mapping, xyz, lambda name: ~np.all(xyz(name) == 0, axis=1))
+    confidence = {point: np.where(ok, 1.0, 0.0) for point, ok in tracked.items()}
     return PointRecording(
         time=t,
         points=points,
