@@ -348,3 +348,44 @@ def test_the_kept_round_is_read_in_one_place():
     assert kept_round(rounds)["round"] == 1
     assert kept_round([{"round": 0}, "junk", {"round": 1, "best": "yes"}])["round"] == 1  # only True marks
     assert kept_round([]) is None and kept_round("rounds") is None
+
+
+def _arm_swing_take(kind, rate, seconds, hz):
+    """Body points of a person jumping in place (the arms swing forward with each jump, the body
+    bounces 8 cm) or turning a jump rope (the hands circle beside the hips), in mm with y up and
+    1 mm of marker noise: the optical mocap and position tables the shared recordings lack."""
+    from pcpg.testing.recordings import body_points
+
+    t = np.arange(0.0, seconds, 1.0 / rate)
+    ph = 2 * np.pi * hz * t
+    c = np.ones_like(t)
+    if kind == "jump":
+        left = np.column_stack([1.3 - 0.25 * np.sin(ph), 0.15 + 0.08 * np.sin(ph + 0.5), -1.2 * c, -0.4 - 0.1 * np.sin(ph)])
+        bounce = 80.0 * np.maximum(np.sin(ph), 0.0) ** 2
+    else:
+        left = np.column_stack([0.9 + 0.25 * np.sin(ph), 0.35 + 0.25 * np.cos(ph), -1.0 * c, -1.1 * c])
+        bounce = 50.0 * np.abs(np.sin(ph))
+    right = left * [1.0, -1.0, -1.0, -1.0]
+    rng = np.random.default_rng(int(rate))
+    P = body_points(left, right, up_axis="+y", unit="mm")
+    return t, {k: v + np.outer(bounce, [0.0, 1.0, 0.0]) + rng.normal(0.0, 1.0, v.shape) for k, v in P.items()}
+
+
+@pytest.mark.parametrize("kind, rate, seconds, hz", [("jump", 480.0, 6.0, 2.2), ("rope", 120.0, 8.0, 2.6)])
+def test_a_mocap_table_at_a_high_frame_rate_is_learned_at_its_period(tmp_path, kind, rate, seconds, hz):
+    """Loaded as a file (resampled, low-passed, retargeted at its own rate, trimmed) and learned:
+    the period within 0.5 % and the pattern within 2 % of the motion over the recording."""
+    from pcpg.testing.recordings import write_positions
+
+    from pcpg.loaders import load_demonstration
+
+    t, P = _arm_swing_take(kind, rate, seconds, hz)
+    names = {"LeftArm": "LShoulder", "RightArm": "RShoulder", "LeftForeArm": "LElbow", "RightForeArm": "RElbow",
+             "LeftHand": "LWrist", "RightHand": "RWrist", "Hips": "Hips", "Spine": "Spine"}  # fmt: skip
+    path = tmp_path / f"{kind}.csv"
+    write_positions(path, t, P, names)
+    demo = load_demonstration(path)
+    assert demo.sample_rate == pytest.approx(rate) and demo.source["units"] == "mm"
+    result = pcpg.learn(demo)
+    assert abs(result.pattern.frequency_hz / hz - 1) < 0.005, result.rounds[-1]["decision"]
+    assert waveform_error(result.pattern, demo.time, demo.angles) < 0.02
