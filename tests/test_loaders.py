@@ -325,6 +325,18 @@ def test_position_table_with_plug_in_gait_markers(tmp_path):
     assert_close_deg(d, "R", right, 1.0)
 
 
+def test_isb_marker_names_map_to_the_joints_they_sit_on():
+    from pcpg.loaders import resolve_names
+
+    names = ["Subject1:L_SAE", "R_SAE", "L_HLE", "L_HME", "L_USP", "L_RSP", "L_HM2", "L_IAS", "R_IAS", "L_IPS",
+             "R_IPS", "CV7", "TV10", "L_FLE"]  # fmt: skip
+    got = resolve_names(names)
+    assert got["Subject1:L_SAE"] == "LShoulder" and got["R_SAE"] == "RShoulder"
+    assert got["L_HLE"] == got["L_HME"] == "LElbow" and got["L_USP"] == got["L_RSP"] == "LWrist"
+    assert got["L_HM2"] == "LHand" and {got[n] for n in ("L_IAS", "R_IAS", "L_IPS", "R_IPS")} == {"Hips"}
+    assert got["CV7"] == "Neck" and got["TV10"] == "Spine" and "L_FLE" not in got  # a knee marker
+
+
 def test_joint_map_points_are_checked_and_unknown_names_are_listed(tmp_path):
     n = 30
     t = np.arange(n) / 30

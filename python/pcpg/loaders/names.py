@@ -31,8 +31,11 @@ Optical motion capture tables name skin markers, not joints. The Plug-in Gait ma
 and most C3D exports) is read as: ``LSHO`` (acromion) -> LShoulder, ``LELB`` (lateral epicondyle)
 -> LElbow, ``LWRA`` and ``LWRB`` (the two sides of the wrist) -> LWrist, their midpoint when both
 are present, ``LFIN`` -> LHand; the pelvis markers ``LASI``, ``RASI``, ``LPSI``, ``RPSI`` -> Hips,
-their mean; ``C7`` or ``CLAV`` -> Neck; ``STRN`` or ``T10`` -> Spine. A marker sits a few
-centimetres off the joint centre, which turns a 30 cm upper arm by a few degrees.
+their mean; ``C7`` or ``CLAV`` -> Neck; ``STRN`` or ``T10`` -> Spine. The ISB-style names of
+Qualisys and biomechanics labs likewise: ``L_SAE`` -> LShoulder, ``L_HLE`` and ``L_HME`` (the
+epicondyles) -> LElbow, ``L_USP`` and ``L_RSP`` (the styloids) -> LWrist, ``L_HM2`` -> LHand,
+``L_IAS``, ``L_IPS`` -> Hips, ``CV7``/``SJN`` -> Neck, ``TV10``/``SXS`` -> Spine. A marker sits a
+few centimetres off the joint centre, which turns a 30 cm upper arm by a few degrees.
 
 A user ``joint_map`` (file name -> canonical point) overrides the table; several file names mapped
 to one point are averaged (as the marker pairs above).
@@ -59,10 +62,14 @@ _CENTRE = {
 
 # Plug-in Gait skin markers: sided parts and the unsided torso markers; the wrist pair and the
 # pelvis markers are averaged into their point
-_MARKER_PART = {"sho": "Shoulder", "elb": "Elbow", "wra": "Wrist", "wrb": "Wrist", "fin": "Hand"}
-_PELVIS_MARKERS = {"asi", "psi"}
-_WRIST_MARKERS = {"wra", "wrb"}
-_MARKER_CENTRE = {"c7": "Neck", "clav": "Neck", "strn": "Spine", "t10": "Spine"}
+# (and the ISB-style names of Qualisys and biomechanics labs: SAE, HLE/HME, USP/RSP, HM2, IAS/IPS,
+# CV7, SJN, TV10, SXS)
+_MARKER_PART = {"sho": "Shoulder", "elb": "Elbow", "wra": "Wrist", "wrb": "Wrist", "fin": "Hand",
+                "sae": "Shoulder", "hle": "Elbow", "hme": "Elbow", "usp": "Wrist", "rsp": "Wrist", "hm2": "Hand"}
+_PELVIS_MARKERS = {"asi", "psi", "ias", "ips"}
+_PAIRED_MARKERS = {"wra", "wrb", "usp", "rsp", "hle", "hme"}  # either side of a joint: averaged
+_MARKER_CENTRE = {"c7": "Neck", "clav": "Neck", "strn": "Spine", "t10": "Spine",
+                  "cv7": "Neck", "sjn": "Neck", "tv10": "Spine", "sxs": "Spine"}
 
 _HAND_END = {"handtip", "handend", "handmiddle1", "handindex1", "fingerbase", "fingers", "handsite", "handthumb1"}
 _ELBOW = {"forearm", "lowerarm", "elbow"}
@@ -161,7 +168,7 @@ def resolve_names(names, joint_map=None) -> dict[str, str]:
         elif part in _MARKER_PART:
             point = _MARKER_PART[part]
         if point is not None:
-            put(n, side + point, averaged=part in _WRIST_MARKERS)
+            put(n, side + point, averaged=part in _PAIRED_MARKERS)
     return out
 
 
@@ -172,7 +179,7 @@ def _averaged_by_table(mapping: dict[str, str], point: str) -> bool:
         return False
     for n in names:
         side, part = split_side(n)
-        if part not in _PELVIS_MARKERS | _WRIST_MARKERS:
+        if part not in _PELVIS_MARKERS | _PAIRED_MARKERS:
             return False
     return True
 
