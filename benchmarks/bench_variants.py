@@ -4,7 +4,8 @@ acf_peak >= 0.45 and >= 2 periods) is changed before cleaning, as another person
 and learned by each method; a period within 5 % of the reference (scaled by the speed) counts.
 
 - ``speed0.7``, ``speed1.4``: the same motion 0.7 or 1.4 times as fast (timestamps scaled);
-- ``rate60``, ``rate120``: positions resampled to 60 or 120 Hz (linear);
+- ``rate60``, ``rate120``, ``rate480``: positions resampled to 60, 120 or 480 Hz (linear; an optical
+  mocap rig records at 480 Hz);
 - ``noise1``, ``noise2``, ``noise3``: Gaussian noise of 1, 2 or 3 cm on every point, scaled to
   the person (shoulder width taken as 36 cm), drawn from a fixed seed.
 
@@ -31,7 +32,7 @@ from bench_real import WITHIN, trustworthy  # the same trust rule and tolerance 
 from pcpg.loaders import load_points, points_to_demonstration
 
 ROOT = Path(__file__).resolve().parents[1]
-KINDS = ("speed0.7", "speed1.4", "rate60", "rate120", "noise1", "noise2", "noise3")
+KINDS = ("speed0.7", "speed1.4", "rate60", "rate120", "rate480", "noise1", "noise2", "noise3")
 SHOULDER_WIDTH_CM = 36.0
 
 
