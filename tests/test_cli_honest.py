@@ -217,7 +217,11 @@ def test_the_joint_map_flag_names_the_joints_the_name_table_does_not_know(tmp_pa
         r = run("learn", table, "--joint-map", tmp_path / given if given.endswith(".json") else given,
                 "-o", tmp_path / "p.json")
         assert r.returncode == 0, r.stderr
-        assert pcpg.Pattern.load(tmp_path / "p.json").frequency_hz == pytest.approx(0.8, rel=0.01)
+        learned = pcpg.Pattern.load(tmp_path / "p.json")
+        assert learned.frequency_hz == pytest.approx(0.8, rel=0.01)
+        # the pattern says how the file's joints were read
+        read_as = learned.provenance["source"]["joint_map"]
+        assert read_as["SHOU_L"] == "LShoulder" and read_as["LeftForeArm"] == "LElbow" and read_as["Hips"] == "Hips"
     (tmp_path / "bad.json").write_text("[1, 2]")
     r = run("learn", table, "--joint-map", tmp_path / "bad.json", "-o", tmp_path / "p.json")
     assert r.returncode == 2 and "must hold a JSON object" in r.stderr

@@ -91,8 +91,13 @@ def spread_frequencies(n: int, band_hz=DEFAULT_BAND_HZ) -> np.ndarray:
 
 
 def _scalars(source: dict) -> dict:
-    """The entries of a Demonstration's source a pattern's provenance keeps (plain values)."""
-    return {k: v for k, v in source.items() if isinstance(v, (str, int, float, bool)) or v is None}
+    """The entries of a Demonstration's source a pattern's provenance keeps: plain values, and the
+    ``joint_map`` (file name -> point) that says which of the file's joints were read as which."""
+    out = {k: v for k, v in source.items() if isinstance(v, (str, int, float, bool)) or v is None}
+    mapping = source.get("joint_map")
+    if isinstance(mapping, dict) and all(isinstance(k, str) and isinstance(v, str) for k, v in mapping.items()):
+        out["joint_map"] = dict(mapping)
+    return out
 
 
 def _names_the_recording(func):
