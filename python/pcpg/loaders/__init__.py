@@ -145,7 +145,8 @@ def _check_joint_map(joint_map, path) -> None:
 
 
 def _unrecognised(rec) -> str:
-    """`` (the file's joints: A, B, ...; none recognised)``-style note for a missing point."""
+    """``; not recognised in the file: A, B, ...``: the file's names nothing mapped, for the message
+    about a missing point (empty when the format has fixed names or every name was mapped)."""
     joints = rec.source.get("joints")
     if not joints:
         return ""
