@@ -30,7 +30,7 @@ from ._common import MIN_FRAMES, PointRecording, data_lines, is_number, read_tex
 from .bvh import read_bvh
 from .kinect import N_COLUMNS, parse_kinect_v1
 from .msr import parse_msr3d
-from .names import CANONICAL_POINTS, resolve_names, unmatched_names
+from .names import CANONICAL_POINTS, resolve_names
 from .tables import TIME_NAMES, parse_angles, parse_positions, played_columns
 
 __all__ = ["load_demonstration", "load_points", "detect_format", "points_to_demonstration", "FORMATS", "PointRecording", "resolve_names"]
@@ -150,7 +150,8 @@ def _unrecognised(rec) -> str:
     joints = rec.source.get("joints")
     if not joints:
         return ""
-    left = unmatched_names(joints, rec.source.get("joint_map", {}))
+    mapped = rec.source.get("joint_map", {})
+    left = [n for n in joints if n not in mapped]
     if not left:
         return ""
     shown = ", ".join(left[:12]) + (f" and {len(left) - 12} more" if len(left) > 12 else "")

@@ -252,11 +252,11 @@ def read_bvh(path, *, joint_map=None, frame_rate=None, units=None, up_axis=None)
     if frame_rate is None and not MIN_RATE <= rate <= MAX_RATE:
         raise DemonstrationError(f"Frame Time {data.frame_time:g} s is {rate:.3g} frames per second, outside the "
                                  f"{MIN_RATE:g}-{MAX_RATE:g} fps pcpg reads; give frame_rate=", path=path)
-    points, _ = combine_points(mapping, lambda name: world[name])
+    points, tracked = combine_points(mapping, lambda name: world[name])
     return PointRecording(
         time=np.arange(F) / rate,
         points=points,
-        confidence={p: np.ones(F) for p in points},
+        confidence={p: ok.astype(float) for p, ok in tracked.items()},
         units=units,
         up_axis=up_axis if up_axis is not None else "+y",
         sides="labels",

@@ -45,7 +45,9 @@ from __future__ import annotations
 
 import re
 
-__all__ = ["resolve_names", "combine_points", "unmatched_names", "CANONICAL_POINTS"]
+import numpy as np
+
+__all__ = ["resolve_names", "combine_points", "CANONICAL_POINTS"]
 
 CANONICAL_POINTS = (
     "LShoulder", "LElbow", "LWrist", "LHand", "LClavicle", "LHip",
@@ -186,27 +188,16 @@ def _averaged_by_table(mapping: dict[str, str], point: str) -> bool:
 
 def combine_points(mapping: dict[str, str], positions, tracked=None):
     """Positions per canonical point from the file's names: ``positions(name)`` (T, 3), and
-    ``tracked(name)`` (T,) bool (default: every sample). A point several names map to is their
-    mean where all of them are tracked and missing elsewhere (a marker pair that loses one marker
-    would jump by half their distance). Returns ``(points, tracked)`` dicts keyed by point."""
+    ``tracked(xyz)`` (T,) bool for one name's positions (default: every sample). A point several
+    names map to is their mean where all of them are tracked and missing elsewhere (a marker pair
+    that loses one marker would jump by half their distance). Returns ``(points, tracked)`` dicts
+    keyed by point."""
     by_point: dict[str, list[str]] = {}
     for name, point in mapping.items():
         by_point.setdefault(point, []).append(name)
     points, ok = {}, {}
     for point, names in by_point.items():
         xyz = [positions(n) for n in names]
-        good = [tracked(n) if tracked is not None else None for n in names]
-        points[point] = xyz[0] if len(xyz) == 1 else sum(xyz) / len(xyz)
-        if good[0] is None:
-            ok[point] = None
-        else:
-            both = good[0].copy()
-            for g in good[1:]:
-                both &= g
-            ok[point] = both
+        points[point] = sum(xyz) / len(xyz)
+        ok[point] = np.logical_and.reduce([np.ones(len(p), bool) if tracked is None else tracked(p) for p in xyz])
     return points, ok
-
-
-def unmatched_names(names, mapping) -> list[str]:
-    """The file's names the table (and the joint_map) left out, in file order."""
-    return [n for n in names if n not in mapping]

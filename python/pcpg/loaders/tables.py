@@ -86,11 +86,8 @@ def parse_positions(text: str, path=None, *, joint_map=None, frame_rate=None, ti
     data = np.asarray([parse_floats(f[first:], path, ln) for ln, f in rows]).reshape(T, -1)
     data = np.column_stack([np.zeros(T)] * first + [data]) if first else data
     mapping = resolve_names(order, joint_map)
-
-    def xyz(name):
-        return data[:, [cols[name]["x"], cols[name]["y"], cols[name]["z"]]]
-
-    points, tracked = combine_points(mapping, xyz, lambda name: ~np.all(xyz(name) == 0, axis=1))
+    points, tracked = combine_points(mapping, lambda name: data[:, [cols[name]["x"], cols[name]["y"], cols[name]["z"]]],
+                                     lambda xyz: ~np.all(xyz == 0, axis=1))
     confidence = {point: np.where(ok, 1.0, 0.0) for point, ok in tracked.items()}
     return PointRecording(
         time=t,
