@@ -7,7 +7,10 @@ and learned by each method; a period within 5 % of the reference (scaled by the 
 - ``rate60``, ``rate120``, ``rate480``: positions resampled to 60, 120 or 480 Hz (linear; an optical
   mocap rig records at 480 Hz);
 - ``noise1``, ``noise2``, ``noise3``: Gaussian noise of 1, 2 or 3 cm on every point, scaled to
-  the person (shoulder width taken as 36 cm), drawn from a fixed seed.
+  the person (shoulder width taken as 36 cm), drawn from a fixed seed;
+- ``rest1.5``, ``rest3``: the person stands still for 1.5 or 3 s before and after the take (its
+  first and last pose held, with 0.3 cm of sensor noise). The loader cuts at most 30 % of a
+  recording at each end, so 3 s of rest around a take of 2-4 s is partly kept.
 
 The loader's cleaning, retargeting and trimming run on each variant as on a file.
 
@@ -32,7 +35,8 @@ from bench_real import WITHIN, trustworthy  # the same trust rule and tolerance 
 from pcpg.loaders import load_points, points_to_demonstration
 
 ROOT = Path(__file__).resolve().parents[1]
-KINDS = ("speed0.7", "speed1.4", "rate60", "rate120", "rate480", "noise1", "noise2", "noise3")
+KINDS = ("speed0.7", "speed1.4", "rate60", "rate120", "rate480", "noise1", "noise2", "noise3", "rest1.5", "rest3")
+REST_NOISE_CM = 0.3
 SHOULDER_WIDTH_CM = 36.0
 
 
@@ -54,6 +58,18 @@ def variant(rec, kind: str, rng: np.random.Generator):
         width = float(np.nanmedian(np.linalg.norm(pts["LShoulder"] - pts["RShoulder"], axis=1)))
         sigma = float(kind[5:]) / SHOULDER_WIDTH_CM * width
         pts = {k: v + rng.normal(0.0, sigma, v.shape) for k, v in pts.items()}
+    elif kind.startswith("rest"):
+        width = float(np.nanmedian(np.linalg.norm(pts["LShoulder"] - pts["RShoulder"], axis=1)))
+        sigma = REST_NOISE_CM / SHOULDER_WIDTH_CM * width
+        dt = float(np.median(np.diff(t)))
+        k = int(round(float(kind[4:]) / dt))
+
+        def still(v, end):  # the pose at one end, held for k frames with sensor noise
+            return np.repeat(v[end:][:1], k, axis=0) + rng.normal(0.0, sigma, (k, 3))
+
+        pts = {n: np.concatenate([still(v, 0), v, still(v, -1)]) for n, v in pts.items()}
+        conf = {n: np.concatenate([np.repeat(c[:1], k), c, np.repeat(c[-1:], k)]) for n, c in conf.items()}
+        t = np.concatenate([t[0] - dt * np.arange(k, 0, -1), t, t[-1] + dt * np.arange(1, k + 1)])
     else:
         raise ValueError(f"unknown variant {kind!r}")
     return dataclasses.replace(rec, time=t, points=pts, confidence=conf), speed

@@ -109,8 +109,9 @@ def test_rhythmic_segment_cuts_raise_and_lower_only():
     assert (seg["start"], seg["stop"]) == (0, t.size) and seg["reason"] != "ok"
 
 
-def _raise_wave_lower(waves, *, rate=15.0, period=0.9, ramp=0.5, rest=0.6):
-    """A depth-camera take: rest, raise the arm, ``waves`` waves of ``period``, lower it, rest."""
+def _raise_wave_lower(waves, *, rate=15.0, period=0.9, ramp=0.5, rest=0.6, bend=0.0):
+    """A depth-camera take: rest, raise the arm, ``waves`` waves of ``period``, lower it, rest;
+    the elbow bends by ``bend`` rad and the arm opens by 0.6 of that as it is raised."""
     duration = 2 * rest + 2 * ramp + waves * period
     t = np.arange(int(round(duration * rate))) / rate
     up, down = rest + ramp, rest + ramp + waves * period
@@ -118,8 +119,8 @@ def _raise_wave_lower(waves, *, rate=15.0, period=0.9, ramp=0.5, rest=0.6):
     waving = (t >= up) & (t < down)
     wave = np.where(waving, np.sin(2 * np.pi * (t - up) / period), 0.0)
     pitch = 1.7 - 2.6 * env  # 100 deg at rest to -50 deg raised: the largest motion by far
-    roll = -0.15 - 0.35 * wave
-    elbow = 0.5 + 0.45 * wave
+    roll = -0.15 - 0.35 * wave - 0.6 * bend * env
+    elbow = 0.5 + 0.45 * wave + bend * (env - 1)
     x = np.column_stack([pitch, roll, elbow])
     x += np.random.default_rng(waves).normal(scale=np.radians(1.0), size=x.shape)
     return t, x, (up, down)
@@ -159,6 +160,20 @@ def test_a_short_take_is_not_learned_at_twice_its_period():
     result = pcpg.learn(t[s:e] - t[s], x[s:e])
     assert result.pattern.period == pytest.approx(0.9, rel=0.05)
     assert any("taken 2 times faster" in r["decision"] for r in result.rounds)
+
+
+def test_rest_around_a_take_does_not_change_its_segment():
+    # The period, the joints' weights and their variances come from the recording's middle half,
+    # then again from the middle of the segment found. 1.5 s of still rest on each side of a
+    # 5.6 s take (the elbow bending as the arm is raised) put the raise and the lowering into
+    # the recording's middle half, where the period was judged 2.8 % long.
+    t, x, _ = _raise_wave_lower(4, rest=0.6, bend=0.5)
+    rate, k = 15.0, int(1.5 * 15.0)
+    noise = np.random.default_rng(3).normal(scale=np.radians(0.5), size=(k, x.shape[1]))
+    padded = np.concatenate([x[:1] + noise, x, x[-1:] + noise[::-1]])
+    seg, alone = detect_rhythmic_segment(padded, rate), detect_rhythmic_segment(x, rate)
+    assert seg["reason"] == "ok" and seg["period"] == pytest.approx(0.9, rel=0.01), seg
+    assert abs(seg["start"] - k - alone["start"]) <= 1 and abs(seg["stop"] - k - alone["stop"]) <= 1, (seg, alone)
 
 
 def test_a_raise_and_a_lowering_without_waves_are_not_a_rhythm():

@@ -133,3 +133,37 @@ def test_rsl_waveform_error_against_fourier_at_rsls_period(evaluation):
     over = {name: round(q, 3) for name, q in ratio.items() if q > 1.1}
     assert not over, over
     assert summary["methods"]["rsl"]["within_1_1x_fourier"] == summary["methods"]["rsl"]["learned_within"]
+
+
+@pytest.mark.parametrize("name", ["bandai_motion_bvh/dataset-2_run_normal_002.bvh",
+                                  "msr_action3d_kinect/a01_s08_e01_skeleton3D.txt",
+                                  "msr_action3d_kinect/a01_s08_e02_skeleton3D.txt",
+                                  "msr_action3d_kinect/a02_s08_e02_skeleton3D.txt"])
+def test_still_rest_around_a_take_leaves_its_segment_and_period(name, monkeypatch):
+    """The person stands still for 1.5 s before and after the take (benchmarks/bench_variants.py's
+    rest1.5). The rest put the raise and the lowering into the recording's middle half, where the
+    loader judged the rhythm alone: the segments of a01_s08_e01 and a01_s08_e02 kept 0.53 s more
+    at the start, and run_normal_002 and a02_s08_e02 were learned 6.4 % and 6.6 % long. The
+    loader judges again against the middle of the segment it found."""
+    import json
+
+    import numpy as np
+
+    import pcpg
+    from pcpg.loaders import load_points, points_to_demonstration
+
+    monkeypatch.syspath_prepend(str(BENCH.parent))
+    import bench_variants
+
+    refs = json.loads((SHARED / "demos" / "reference_periods.json").read_text())["recordings"]
+    index = [n for n, r in sorted(refs.items()) if bench_variants.trustworthy(r)].index(name)
+    rec = load_points(SHARED / "demos" / name)
+    padded, _ = bench_variants.variant(rec, "rest1.5", np.random.default_rng([index, 7]))
+    alone, demo = points_to_demonstration(rec), points_to_demonstration(padded)
+    rest = padded.time.size - rec.time.size
+    P = alone.cleaning["rhythm"]["period"]
+    for end in ("trimmed_start_s", "trimmed_end_s"):
+        extra = demo.cleaning["rhythm"][end] - alone.cleaning["rhythm"][end] - rest / 2 / alone.cleaning["sample_rate"]
+        assert abs(extra) <= P / 2, (end, extra, P)  # judged by the mean over a period
+    period = pcpg.learn(demo).pattern.period
+    assert abs(period / refs[name]["period_s"] - 1) <= 0.05, period

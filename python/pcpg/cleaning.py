@@ -389,9 +389,13 @@ def detect_rhythmic_segment(
     periodicity). The kept segment starts at the first t whose mean e over the next period is
     below ``threshold`` (and where the motion variance over a period, before and after t, is at
     least ``min_energy`` of the middle half's: a still pose repeats itself too) and ends one period
-    after the last such t; each end is cut by at most ``max_trim`` of the recording. As the ends
-    are judged by a mean over a period, each may keep up to about half a period of the raise or
-    the lowering. Nothing is cut when the rhythm is weak (autocorrelation below
+    after the last such t; each end is cut by at most ``max_trim`` of the recording. The
+    judgement is then made again with the segment found, widened by a period at each end, as the
+    recording (its middle half the reference), until the segment stops changing (three passes at
+    most): still rest before and after a take puts the raise and the lowering into the
+    recording's middle half, and their posture shift then inflates the variances and the period
+    that judge the ends. As the ends are judged by a mean over a period, each may keep up to
+    about half a period of the raise, the lowering or the rest. Nothing is cut when the rhythm is weak (autocorrelation below
     ``min_strength``), shorter than ``min_cycles`` periods (three: a depth-camera take often holds
     three waves between a raise and a lowering; the learner needs two after the cut), or when no
     channel of the middle half
@@ -403,6 +407,40 @@ def detect_rhythmic_segment(
     ``strength``, ``reason``.
     """
     x = np.asarray(values, dtype=float)
+    T = x.shape[0]
+    if x.ndim != 2 or T < 8:
+        return {"start": 0, "stop": T, "period": None, "strength": 0.0, "reason": "too short for rhythm detection"}
+    settings = dict(band=band, threshold=threshold, min_strength=min_strength, min_cycles=min_cycles,
+                    min_energy=min_energy, min_motion=min_motion)
+    lim = int(np.floor(max_trim * T))
+    found = None
+    lo, hi = 0, T  # the part whose middle half is the reference
+    for _ in range(3):
+        seg = _segment_pass(x[lo:hi], rate, **settings)
+        if seg["reason"] != "ok":
+            if found is None:
+                found = {**seg, "start": 0, "stop": T}
+            break
+        P = int(round(seg["period"] * rate))
+        start, stop = min(lo + seg["start"], lim), max(lo + seg["stop"], T - lim)
+        if stop - start < min_cycles * P:
+            if found is None:
+                found = {**seg, "start": 0, "stop": T, "reason": "rhythmic stretch too short; nothing cut"}
+            break
+        settled = found is not None and (start, stop) == (found["start"], found["stop"])
+        found = {**seg, "start": start, "stop": stop}
+        # judge again against the segment found (widened by a period, so that its ends can still
+        # move): the recording's middle half may hold rest or a raise that the rhythm does not
+        lo, hi = max(0, start - P), min(T, stop + P)
+        if settled or (lo, hi) == (0, T):
+            break
+    return found
+
+
+def _segment_pass(x: np.ndarray, rate: float, *, band, threshold, min_strength, min_cycles, min_energy,
+                  min_motion) -> dict:
+    """One pass of :func:`detect_rhythmic_segment` with the middle half of ``x`` as the reference
+    (start and stop not yet limited by ``max_trim``)."""
     T = x.shape[0]
     full = {"start": 0, "stop": T, "period": None, "strength": 0.0}
     if x.ndim != 2 or T < 8:
@@ -447,12 +485,5 @@ def detect_rhythmic_segment(
     good = np.flatnonzero((m <= threshold) & active)
     if good.size == 0:
         return {**full, "reason": "no stretch repeats itself; nothing cut"}
-    start = int(good[0])
     last = int(good[-1])  # e over [last, last+P) small: samples up to last + 2P repeat
-    stop = min(T, last + 2 * P)
-    lim = int(np.floor(max_trim * T))
-    start = min(start, lim)
-    stop = max(stop, T - lim)
-    if stop - start < min_cycles * P:
-        return {**full, "reason": "rhythmic stretch too short; nothing cut"}
-    return {"start": start, "stop": stop, "period": period, "strength": strength, "reason": "ok"}
+    return {**full, "start": int(good[0]), "stop": min(T, last + 2 * P), "reason": "ok"}
