@@ -9,8 +9,9 @@ and learned by each method; a period within 5 % of the reference (scaled by the 
 - ``noise1``, ``noise2``, ``noise3``: Gaussian noise of 1, 2 or 3 cm on every point, scaled to
   the person (shoulder width taken as 36 cm), drawn from a fixed seed;
 - ``rest1.5``, ``rest3``: the person stands still for 1.5 or 3 s before and after the take (its
-  first and last pose held, with 0.3 cm of sensor noise). The loader cuts at most 30 % of a
-  recording at each end, so 3 s of rest around a take of 2-4 s is partly kept.
+  first and last pose held, with 0.3 cm of sensor noise). The loader cuts at most 45 % of a
+  recording at each end and judges the ends by the mean over a period, so up to about half a
+  period of the rest is kept.
 
 The loader's cleaning, retargeting and trimming run on each variant as on a file.
 

@@ -370,7 +370,7 @@ def detect_rhythmic_segment(
     *,
     band: tuple[float, float] = (0.2, 5.0),
     threshold: float = 0.5,
-    max_trim: float = 0.3,
+    max_trim: float = 0.45,
     min_strength: float = 0.3,
     min_cycles: float = 3.0,
     min_energy: float = 0.3,
@@ -389,7 +389,8 @@ def detect_rhythmic_segment(
     periodicity). The kept segment starts at the first t whose mean e over the next period is
     below ``threshold`` (and where the motion variance over a period, before and after t, is at
     least ``min_energy`` of the middle half's: a still pose repeats itself too) and ends one period
-    after the last such t; each end is cut by at most ``max_trim`` of the recording. The
+    after the last such t; each end is cut by at most ``max_trim`` of the recording (3 s of still
+    rest on each side of a 2.3 s take are 36 % of the recording at each end). The
     judgement is then made again with the segment found, widened by a period at each end, as the
     recording (its middle half the reference), until the segment stops changing (three passes at
     most): still rest before and after a take puts the raise and the lowering into the
