@@ -390,19 +390,19 @@ def detect_rhythmic_segment(
     below ``threshold`` (and where the motion variance over a period, before and after t, is at
     least ``min_energy`` of the middle half's: a still pose repeats itself too) and ends one period
     after the last such t; each end is cut by at most ``max_trim`` of the recording (3 s of still
-    rest on each side of a 2.3 s take are 36 % of the recording at each end). The
-    judgement is then made again with the segment found, widened by a period at each end, as the
-    recording (its middle half the reference), until the segment stops changing (three passes at
-    most): still rest before and after a take puts the raise and the lowering into the
-    recording's middle half, and their posture shift then inflates the variances and the period
-    that judge the ends. As the ends are judged by a mean over a period, each may keep up to
-    about half a period of the raise, the lowering or the rest. Nothing is cut when the rhythm is weak (autocorrelation below
-    ``min_strength``), shorter than ``min_cycles`` periods (three: a depth-camera take often holds
-    three waves between a raise and a lowering; the learner needs two after the cut), or when no
-    channel of the middle half
-    moves more than ``min_motion`` RMS (in the values' units; the loader passes joint angles in
-    radians, and 3 degrees is about what a depth camera's noise gives a still arm): a still pose
-    between a raise and a lower is no rhythm, however well it repeats.
+    rest on each side of a 2.3 s take are 36 % of the recording at each end). The judgement is
+    then made again with the segment found, widened by a period at each end, as the recording
+    (its middle half the reference), until the segment stops changing (three passes at most):
+    still rest before and after a take puts the raise and the lowering into the recording's
+    middle half, and their posture shift then inflates the variances and the period that judge
+    the ends. As the ends are judged by a mean over a period, each may keep up to about half a
+    period of the raise, the lowering or the rest. Nothing is cut when the rhythm is weak
+    (autocorrelation below ``min_strength``), shorter than ``min_cycles`` periods (three: a
+    depth-camera take often holds three waves between a raise and a lowering; the learner needs
+    two after the cut), or when no channel of the middle half moves more than ``min_motion`` RMS
+    (in the values' units; the loader passes joint angles in radians, and 3 degrees is about what
+    a depth camera's noise gives a still arm): a still pose between a raise and a lower is no
+    rhythm, however well it repeats.
 
     Returns a dict with ``start``, ``stop`` (sample indices, stop exclusive), ``period`` (s or None),
     ``strength``, ``reason``.
