@@ -41,6 +41,12 @@ REST_NOISE_CM = 0.3
 SHOULDER_WIDTH_CM = 36.0
 
 
+def _person_scaled(pts, cm: float) -> float:
+    """``cm`` centimetres in the recording's units, scaled by the person's shoulder width."""
+    width = float(np.nanmedian(np.linalg.norm(pts["LShoulder"] - pts["RShoulder"], axis=1)))
+    return cm / SHOULDER_WIDTH_CM * width
+
+
 def variant(rec, kind: str, rng: np.random.Generator):
     """The PointRecording ``rec`` changed as ``kind`` says; returns (recording, speed factor)."""
     t = rec.time.copy()
@@ -56,19 +62,17 @@ def variant(rec, kind: str, rng: np.random.Generator):
         conf = {k: np.interp(grid, t, c) for k, c in conf.items()}
         t = grid
     elif kind.startswith("noise"):
-        width = float(np.nanmedian(np.linalg.norm(pts["LShoulder"] - pts["RShoulder"], axis=1)))
-        sigma = float(kind[5:]) / SHOULDER_WIDTH_CM * width
+        sigma = _person_scaled(pts, float(kind[5:]))
         pts = {k: v + rng.normal(0.0, sigma, v.shape) for k, v in pts.items()}
     elif kind.startswith("rest"):
-        width = float(np.nanmedian(np.linalg.norm(pts["LShoulder"] - pts["RShoulder"], axis=1)))
-        sigma = REST_NOISE_CM / SHOULDER_WIDTH_CM * width
+        sigma = _person_scaled(pts, REST_NOISE_CM)
         dt = float(np.median(np.diff(t)))
         k = int(round(float(kind[4:]) / dt))
 
-        def still(v, end):  # the pose at one end, held for k frames with sensor noise
-            return np.repeat(v[end:][:1], k, axis=0) + rng.normal(0.0, sigma, (k, 3))
+        def still(pose):  # one pose held for k frames, with sensor noise
+            return np.repeat(pose[None, :], k, axis=0) + rng.normal(0.0, sigma, (k, 3))
 
-        pts = {n: np.concatenate([still(v, 0), v, still(v, -1)]) for n, v in pts.items()}
+        pts = {n: np.concatenate([still(v[0]), v, still(v[-1])]) for n, v in pts.items()}
         conf = {n: np.concatenate([np.repeat(c[:1], k), c, np.repeat(c[-1:], k)]) for n, c in conf.items()}
         t = np.concatenate([t[0] - dt * np.arange(k, 0, -1), t, t[-1] + dt * np.arange(1, k + 1)])
     else:

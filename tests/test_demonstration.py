@@ -162,7 +162,7 @@ def test_a_short_take_is_not_learned_at_twice_its_period():
     assert any("taken 2 times faster" in r["decision"] for r in result.rounds)
 
 
-def test_rest_around_a_take_does_not_change_its_segment():
+def test_rest_around_a_take_changes_neither_its_period_nor_its_segment():
     # The period, the joints' weights and their variances come from the recording's middle half,
     # then again from the middle of the segment found. 1.5 s of still rest on each side of a
     # 5.6 s take (the elbow bending as the arm is raised) put the raise and the lowering into
