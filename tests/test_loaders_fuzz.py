@@ -13,9 +13,10 @@ from scipy.spatial.transform import Rotation
 
 from pcpg.errors import DemonstrationError
 from pcpg.loaders import load_demonstration
-from pcpg.testing.recordings import body_points, write_angles, write_bvh, write_kinect, write_msr, write_positions
+from pcpg.testing.recordings import (body_points, write_angles, write_bvh, write_kinect, write_msr, write_positions,
+                                     write_qualisys_tsv, write_trc)
 
-FORMATS = ["msr3d", "kinect", "positions", "bvh", "angles"]
+FORMATS = ["msr3d", "kinect", "positions", "bvh", "angles", "trc", "qualisys"]
 SETTINGS = settings(max_examples=100, deadline=None, database=None, suppress_health_check=[HealthCheck.too_slow])
 
 
@@ -36,7 +37,11 @@ def _base_texts():
         write_positions(d / "p", t, P, names)
         write_bvh(d / "b", left, right)
         write_angles(d / "a", t, np.column_stack([left, right]), [s + j for s in "LR" for j in ("ShoulderPitch", "ShoulderRoll", "ElbowYaw", "ElbowRoll")])
-        for fmt, name in zip(FORMATS, "mkpba"):
+        markers = {"LSHO": P["LShoulder"], "LELB": P["LElbow"], "LWRA": P["LWrist"], "RSHO": P["RShoulder"],
+                   "RELB": P["RElbow"], "RWRA": P["RWrist"], "LASI": P["Hips"], "C7": P["Neck"]}
+        write_trc(d / "t", t, markers, lost={"LELB": [4], "C7": [6, 7]})
+        write_qualisys_tsv(d / "q", 15.0, markers, lost={"RELB": [2]})
+        for fmt, name in zip(FORMATS, "mkpbatq"):
             out[fmt] = (d / name).read_text()
     return out
 

@@ -6,6 +6,8 @@ Formats (``format=`` names; see docs/formats.md for examples):
 ``"kinect"``     Kinect SDK v1 table (timestamp + 20 joints x (x, y, z, w))
 ``"positions"``  3D joint position table with a ``time, JOINT.x, JOINT.y, JOINT.z, ...`` header
 ``"bvh"``        BVH motion capture
+``"trc"``        TRC marker file of optical motion capture (OpenSim, Motion Analysis, Vicon exports)
+``"qualisys"``   Qualisys Track Manager 3D TSV export
 ``"angles"``     NAO joint-angle table with a ``time, LShoulderPitch, ...`` header
 
 Position formats go through cleaning (:mod:`pcpg.cleaning`) and retargeting
@@ -29,14 +31,16 @@ from ..retarget import clip_to_limits, labels_mirrored, mirror_angles, retarget_
 from ._common import MIN_FRAMES, PointRecording, data_lines, is_number, read_text, split_fields
 from .bvh import read_bvh
 from .kinect import N_COLUMNS, parse_kinect_v1
+from .mocap import is_qualisys_tsv, is_trc, parse_qualisys_tsv, parse_trc
 from .msr import parse_msr3d
 from .names import CANONICAL_POINTS, resolve_names
 from .tables import TIME_NAMES, parse_angles, parse_positions, played_columns
 
 __all__ = ["load_demonstration", "load_points", "detect_format", "points_to_demonstration", "FORMATS", "PointRecording", "resolve_names"]
 
-FORMATS = ("msr3d", "kinect", "positions", "bvh", "angles")
-_ALIASES = {"real3d": "msr3d", "msr": "msr3d", "kinect_v1": "kinect", "kinect-v1": "kinect", "csv": None}
+FORMATS = ("msr3d", "kinect", "positions", "bvh", "trc", "qualisys", "angles")
+_ALIASES = {"real3d": "msr3d", "msr": "msr3d", "kinect_v1": "kinect", "kinect-v1": "kinect", "csv": None,
+            "qtm": "qualisys", "tsv": "qualisys"}
 _COORD = re.compile(r"^.+[._ ][xyzXYZ]$")
 _UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001}
 
@@ -69,6 +73,10 @@ def detect_format(path, text: str | None = None) -> str:
     ln, s = first
     if s.upper().startswith("HIERARCHY"):
         return "bvh"
+    if is_trc(s):
+        return "trc"
+    if is_qualisys_tsv(s):
+        return "qualisys"
     f = split_fields(s)
     numeric = [is_number(x) for x in f]
     if all(numeric):
@@ -123,6 +131,10 @@ def load_points(path, format=None, *, frame_rate=None, joint_map=None, time_unit
         rec = parse_kinect_v1(text, p, time_units=time_units)
     elif fmt == "positions":
         rec = parse_positions(text, p, joint_map=joint_map, frame_rate=frame_rate, time_units=time_units, units=units, up_axis=up_axis)
+    elif fmt == "trc":
+        rec = parse_trc(text, p, joint_map=joint_map, frame_rate=frame_rate, units=units, up_axis=up_axis)
+    elif fmt == "qualisys":
+        rec = parse_qualisys_tsv(text, p, joint_map=joint_map, frame_rate=frame_rate, units=units, up_axis=up_axis)
     else:
         raise DemonstrationError("an angle table holds no positions; use load_demonstration", path=p)
     if joint_map and fmt in ("msr3d", "kinect"):

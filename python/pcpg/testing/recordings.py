@@ -27,7 +27,7 @@ from .._files import write_text
 
 __all__ = ["UPPER", "FORE", "HAND", "HALF_WIDTH", "KINECT_V1", "MSR_ORDER", "random_arm_angles", "arm_points",
            "body_points", "up_matrix", "kinect_points", "write_kinect", "write_msr", "write_positions",
-           "write_angles", "write_bvh"]
+           "write_angles", "write_bvh", "write_trc", "write_qualisys_tsv"]
 
 UPPER, FORE, HAND = 0.30, 0.26, 0.08
 HALF_WIDTH = 0.18
@@ -177,6 +177,59 @@ def write_positions(path, time, P, names, sep=","):
         for i, t in enumerate(time):
             vals = [repr(float(t))] + [f"{v:.7g}" for n in names for v in P[names[n]][i]]
             fh.write(sep.join(vals) + "\n")
+
+
+def write_trc(path, time, M, *, unit="mm", lost=None, missing="", rate=None, frames=None):
+    """A TRC marker file (OpenSim layout, tab-separated) of markers ``M`` (name -> (n, 3), metres)
+    in ``unit``; ``lost`` maps a marker to the frames it is lost in, written as ``missing`` in its
+    three fields (empty by default, as OpenSim does; a lost last marker's fields are dropped).
+    ``rate``: the DataRate written (default: from ``time``); ``frames``: the Frame# column (default
+    1, 2, ...)."""
+    names = list(M)
+    n = len(time)
+    rate = (n - 1) / (time[-1] - time[0]) if rate is None else rate
+    frames = range(1, n + 1) if frames is None else frames
+    lost = {k: set(v) for k, v in (lost or {}).items()}
+    k = _UNIT[unit]
+    with _text_file(path) as fh:
+        fh.write(f"PathFileType\t4\t(X/Y/Z)\t{getattr(path, 'name', path)}\n")
+        fh.write("DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\tOrigDataRate\tOrigDataStartFrame\tOrigNumFrames\n")
+        fh.write(f"{rate:.2f}\t{rate:.2f}\t{n}\t{len(names)}\t{unit}\t{rate:.2f}\t1\t{n}\n")
+        fh.write("Frame#\tTime\t" + "\t".join(f"{m}\t\t" for m in names).rstrip("\t") + "\n")
+        fh.write("\t\t" + "\t".join(f"X{i}\tY{i}\tZ{i}" for i in range(1, len(names) + 1)) + "\n\n")
+        for i in range(n):
+            fields = [str(frames[i]), f"{time[i]:.6f}"]
+            for m in names:
+                gone = i in lost.get(m, ())
+                fields += [missing] * 3 if gone else [f"{v:.3f}" for v in M[m][i] * k]
+            while fields and fields[-1] == "":
+                fields.pop()
+            fh.write("\t".join(fields) + "\n")
+
+
+def write_qualisys_tsv(path, rate, M, *, columns=True, lost=None, time_decimals=3):
+    """A Qualisys Track Manager 3D TSV export of markers ``M`` (name -> (n, 3), metres) in mm:
+    the header lines, with ``columns`` the Frame/Time column row and those columns (as QTM 2019
+    and later write), without it the bare X Y Z rows of older exports; ``lost`` maps a marker to
+    the frames it is lost in (written as 0.000, as QTM does); times to ``time_decimals``."""
+    names = list(M)
+    n = len(next(iter(M.values())))
+    lost = {k: set(v) for k, v in (lost or {}).items()}
+    with _text_file(path) as fh:
+        for key, value in (("NO_OF_FRAMES", n), ("NO_OF_CAMERAS", 12), ("NO_OF_MARKERS", len(names)),
+                           ("FREQUENCY", f"{rate:g}"), ("NO_OF_ANALOG", 0), ("ANALOG_FREQUENCY", 0),
+                           ("DESCRIPTION", "--"), ("TIME_STAMP", "2026-03-02, 10:14:30.123\t1234.5"),
+                           ("DATA_INCLUDED", "3D")):
+            fh.write(f"{key}\t{value}\n")
+        fh.write("MARKER_NAMES\t" + "\t".join(names) + "\n")
+        fh.write("TRAJECTORY_TYPES\t" + "\t".join(["Measured"] * len(names)) + "\n")
+        if columns:
+            fh.write("Frame\tTime\t" + "\t".join(f"{m} {c}" for m in names for c in "XYZ") + "\n")
+        for i in range(n):
+            fields = [str(i + 1), f"{i / rate:.{time_decimals}f}"] if columns else []
+            for m in names:
+                fields += ["0.000"] * 3 if i in lost.get(m, ()) else [f"{v * 1000.0:.3f}" for v in M[m][i]]
+            fh.write("\t".join(fields) + "\n")
 
 
 def write_angles(path, time, angles, names, sep=","):
