@@ -352,7 +352,9 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
 
     // ---- Re-suggest ---------------------------------------------------------------------------
     const bool stable = fundamental_prev > 0.0 && std::abs(wf / fundamental_prev - 1.0) < tune.stable_fundamental;
-    rsl::Resuggestion next = rsl::resuggest(peaks, fit, frozen, active, C, wf, ceiling, stable, ref_channel, loop_length, o);
+    const double slowest = std::max(o.band_low, tune.min_periods * kTwoPi / D);
+    rsl::Resuggestion next =
+        rsl::resuggest(peaks, fit, frozen, active, C, wf, ceiling, slowest, stable, ref_channel, loop_length, o);
 
     // ---- Tempo ----------------------------------------------------------------------------------
     // A person's tempo drifts. The oscillators follow the local frequency, the harmonics of a

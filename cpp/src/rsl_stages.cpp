@@ -566,8 +566,8 @@ RoundFit evaluate_round(const Pattern& pattern, const SignalView& signal, const 
 }
 
 Resuggestion resuggest(const std::vector<std::vector<Peak>>& peaks, const RoundFit& fit, const FrozenPattern& frozen,
-                       const std::vector<int>& active, int channels, double wf, double ceiling, bool stable,
-                       int ref_channel, double loop_length, const RslOptions& o) {
+                       const std::vector<int>& active, int channels, double wf, double ceiling, double slowest,
+                       bool stable, int ref_channel, double loop_length, const RslOptions& o) {
   const RslTuning& t = o.tuning;
   Resuggestion out;
   out.next.resize(static_cast<size_t>(channels));
@@ -612,7 +612,7 @@ Resuggestion resuggest(const std::vector<std::vector<Peak>>& peaks, const RoundF
       const double dw = kTwoPi / (2.0 * loop_length);
       double best_A = 0.0, best_w = 0.0;
       Complex best_z = 0.0;
-      for (double f = o.band_low; f <= ceiling; f += dw) {
+      for (double f = std::max(o.band_low, slowest); f <= ceiling; f += dw) {
         // Away from the harmonics (within the tolerance of the fundamental test) and from every
         // oscillator of the channel: those are covered above.
         const double kf = f / wf;

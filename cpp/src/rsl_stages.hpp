@@ -225,12 +225,15 @@ struct Resuggestion {
   int ref_channel = 0, ref_slot = 0;  ///< the next round's reference
 };
 /// Survivors (one per harmonic, warm-started; at k w_f once the fundamental is stable), the
-/// residual's missing harmonics and its strongest off-harmonic line (when the error is above
-/// tolerance), strongest first up to max_oscillators; the strongest k = 1 component becomes the
-/// reference, or a new zero-amplitude oscillator at w_f.
+/// residual's missing harmonics and its strongest off-harmonic line between `slowest` and the
+/// ceiling (when the error is above tolerance), strongest first up to max_oscillators; the
+/// strongest k = 1 component becomes the reference, or a new zero-amplitude oscillator at w_f.
+/// `slowest` (rad/s) is the slowest fundamental the recording can hold (two periods in it): below
+/// it lie only the replayed loop's own lines, and an oscillator started there drifts towards 0 and
+/// takes over the channel's mean from the learner's offset, which the pattern then lacks.
 Resuggestion resuggest(const std::vector<std::vector<Peak>>& peaks, const RoundFit& fit, const FrozenPattern& frozen,
-                       const std::vector<int>& active, int channels, double wf, double ceiling, bool stable,
-                       int ref_channel, double loop_length, const RslOptions& o);
+                       const std::vector<int>& active, int channels, double wf, double ceiling, double slowest,
+                       bool stable, int ref_channel, double loop_length, const RslOptions& o);
 
 // ---- The decision ------------------------------------------------------------------------
 /// What the decision after a round depends on.

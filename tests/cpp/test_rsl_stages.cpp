@@ -383,7 +383,7 @@ TEST(EvaluateRound, APatternEqualToTheSignalHasNoErrorAndItsResidualNoSuggestion
   frozen.strongest = 1.0;
   frozen.strongest_channel = 0;
   pcpg::RslOptions o;
-  const auto next = rsl::resuggest(peaks, fit1, frozen, {0}, 1, w, 12.0 * w, true, 0, loop, o);
+  const auto next = rsl::resuggest(peaks, fit1, frozen, {0}, 1, w, 12.0 * w, 0.0, true, 0, loop, o);
   ASSERT_GE(next.additions, 1);
   // The strongest addition (they are added strongest first, after the survivor) is the missing
   // harmonic; an off-harmonic line may follow (the error is above tolerance).
@@ -407,13 +407,45 @@ TEST(Resuggest, AMissingFundamentalGetsAReferenceAtZeroAmplitude) {
   rsl::FrozenPattern frozen;  // strongest < 0: no k = 1 component
   frozen.phi_end = 0.3;
   pcpg::RslOptions o;
-  const auto next = rsl::resuggest(peaks, fit, frozen, {0}, 1, w, 12.0 * w, false, 0, 10.0, o);
+  const auto next = rsl::resuggest(peaks, fit, frozen, {0}, 1, w, 12.0 * w, 0.0, false, 0, 10.0, o);
   ASSERT_EQ(next.next[0].size(), 3u);
   EXPECT_EQ(next.ref_slot, 0);
   EXPECT_EQ(next.next[0][0].harmonic, 1);
   EXPECT_EQ(next.next[0][0].A, 0.0);
   EXPECT_NEAR(next.next[0][0].w, w, 1e-12);
   EXPECT_EQ(next.additions, 0);
+}
+
+TEST(Resuggest, NoOffHarmonicLineBelowTheSlowestFundamental) {
+  // The residual holds one line, at w / 4, below the slowest fundamental the recording can hold
+  // (two periods of it): an oscillator started there drifts to 0 and takes the channel's mean
+  // from the offset. Allowed down to 0.1 w, it is suggested; from 0.5 w up, nothing is. The
+  // window holds two of its periods, so that it leaks little into the other frequencies.
+  const double w = 2.0;
+  const int n = 800;
+  rsl::RoundFit fit;
+  fit.window = 8.0 * kTwoPi / w;
+  fit.step = fit.window / n;
+  fit.phase.resize(n);
+  fit.residual.resize(1, n);
+  for (int j = 0; j < n; ++j) {
+    fit.phase[j] = w * j * fit.step;
+    fit.residual(0, j) = 0.15 * std::sin(0.25 * w * j * fit.step);
+  }
+  fit.error = 0.5;
+  std::vector<std::vector<rsl::Peak>> peaks{{{w, 1.0, 0.0, 1, {0}}}};
+  rsl::FrozenPattern frozen;
+  frozen.strongest = 1.0;
+  frozen.strongest_channel = 0;
+  pcpg::RslOptions o;
+  o.band_low = 0.01;
+  const auto low = rsl::resuggest(peaks, fit, frozen, {0}, 1, w, 12.0 * w, 0.1 * w, true, 0, fit.window, o);
+  ASSERT_EQ(low.additions, 1);
+  EXPECT_EQ(low.next[0].back().harmonic, 0);
+  EXPECT_NEAR(low.next[0].back().w, 0.25 * w, 0.05);
+  const auto high = rsl::resuggest(peaks, fit, frozen, {0}, 1, w, 12.0 * w, 0.5 * w, true, 0, fit.window, o);
+  EXPECT_EQ(high.additions, 0);
+  for (const auto& g : high.next[0]) EXPECT_GE(g.w, 0.5 * w) << "an oscillator at " << g.w;
 }
 
 // ---- decide, decision_text, choose_kept_round -----------------------------------------------
