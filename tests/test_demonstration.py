@@ -180,3 +180,56 @@ def test_a_raise_and_a_lowering_without_waves_are_not_a_rhythm():
     t, x, _ = _raise_wave_lower(0, rest=1.5, ramp=0.8)
     seg = detect_rhythmic_segment(x, 15.0)
     assert (seg["start"], seg["stop"]) == (0, t.size) and seg["reason"] != "ok", seg
+
+
+def test_a_lift_slower_than_the_band_is_refused_with_the_band_that_learns_it(tmp_path):
+    """A person lifting both outstretched arms seven times in 45 s (a 6.2 s period, 0.16 Hz) in
+    front of a Kinect: slower than the default band (0.2-5 Hz). The band is not widened by default
+    (down to 0.1 Hz, smooth noise repeats "clearly enough" about three times as often), but the
+    refusal names the period it found below the band and a band that looks for it there, and that
+    band learns it, with rsl and the Fourier fit."""
+    from scipy.spatial.transform import Rotation
+
+    from pcpg.testing.recordings import body_points, write_kinect
+
+    rate, period, lifts, rest = 30.0, 6.2, 7, 1.5
+    t = np.arange(int((2 * rest + lifts * period) * rate)) / rate
+    u = np.clip(t - rest, 0.0, lifts * period)
+    s = np.where((t > rest) & (t < rest + lifts * period), 0.5 - 0.5 * np.cos(2 * np.pi * u / period), 0.0)
+    left = np.column_stack([1.5 - 2.5 * s, 0.15 + 0.5 * s, -1.0 + 0 * s, -0.05 + 0 * s])
+    P = body_points(left, left * [1, -1, -1, -1], up_axis="+y")
+    facing = Rotation.from_euler("y", 90, degrees=True)  # the person faces the sensor
+    rng = np.random.default_rng(1)
+    P = {k: facing.apply(v) + [0.1, 0.9, 2.4] + rng.normal(0, 0.01, v.shape) for k, v in P.items()}
+    f = tmp_path / "lift.txt"
+    write_kinect(f, t, P)
+    demo = pcpg.load_demonstration(f)
+    assert pcpg.options.DEFAULT_BAND_HZ == (0.2, 5.0)
+    for method in ("rsl", "fourier"):
+        with pytest.raises(pcpg.NoRhythmError) as e:
+            pcpg.learn(demo, method=method)
+        got = float(str(e.value).split("the motion repeats at ")[1].split(" s")[0])
+        assert got == pytest.approx(period, rel=0.03), str(e.value)
+        assert e.value.slower_period == pytest.approx(period, rel=0.03) and str(f) in str(e.value)
+        assert "band=(0.1, 5) (--band 0.1,5) looks for it there" in str(e.value)
+        learned = pcpg.learn(demo, method=method, options={"band": (0.1, 5.0)})
+        assert learned.pattern.period == pytest.approx(period, rel=0.02), method
+
+
+def test_smooth_noise_gets_no_slower_rhythm_named():
+    """Smooth noise (a 1 s moving average) refused for want of a rhythm is not told of one below
+    the band."""
+    from pcpg.learning import slower_than_the_band
+
+    t = np.arange(0, 20.0, 1 / 30)
+    refused = 0
+    for seed in range(6):
+        rng = np.random.default_rng(seed)
+        x = np.convolve(rng.normal(size=t.size + 29), np.ones(30) / 30, mode="valid")
+        assert slower_than_the_band(t, x, (0.2, 5.0)) == ("", None)
+        try:
+            pcpg.learn(t, x)
+        except pcpg.NoRhythmError as e:
+            refused += 1
+            assert "repeats at" not in str(e)
+    assert refused >= 4

@@ -368,7 +368,7 @@ def detect_rhythmic_segment(
     values: np.ndarray,
     rate: float,
     *,
-    band: tuple[float, float] = (0.2, 5.0),
+    band: tuple[float, float] = metrics.DEFAULT_BAND_HZ,
     threshold: float = 0.5,
     max_trim: float = 0.45,
     min_strength: float = 0.3,

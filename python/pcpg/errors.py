@@ -57,7 +57,13 @@ class LearningError(PcpgError, ValueError):
 
 
 class NoRhythmError(LearningError):
-    """No periodic component was found in the signal."""
+    """No periodic component was found in the signal.
+
+    ``slower_period``: the period (s) at which the recording repeats clearly below the band, when
+    the refusal names one (:func:`pcpg.learning.slower_than_the_band`), else None.
+    """
+
+    slower_period: float | None = None
 
 
 class PatternError(PcpgError, ValueError):

@@ -32,6 +32,7 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from . import _core
+from . import metrics as _metrics
 from ._version import __version__
 from .baselines import learn_afs, learn_fourier
 from .errors import LearningError, NoRhythmError
@@ -114,7 +115,9 @@ def _names_the_recording(func):
                 source = getattr(data, "source", None)
             where = source.get("path") if isinstance(source, dict) else None
             if where and not str(exc).startswith(f"{where}: "):
-                raise type(exc)(f"{where}: {exc}") from None
+                named = type(exc)(f"{where}: {exc}")
+                named.__dict__.update(exc.__dict__)  # what the error says beyond its message
+                raise named from None
             raise
 
     return wrapper
@@ -185,12 +188,21 @@ def learn(
     t, x, names = _as_signal(t, x, names)
     record = opts.to_dict()
     started = _time.perf_counter()
-    if opts.method == "fourier":
-        result = learn_fourier(t, x, names, opts, record, progress, source)
-    elif opts.method == "rsl":
-        ref = None if opts.reference_channel is None else _reference(opts.reference_channel, x, names)
-        record["reference_channel"] = None if ref is None else names[ref]
-        result = _learn_rsl(t, x, names, ref, opts, record, progress, source)
+    if opts.method in ("fourier", "rsl"):
+        try:
+            if opts.method == "fourier":
+                result = learn_fourier(t, x, names, opts, record, progress, source)
+            else:
+                ref = None if opts.reference_channel is None else _reference(opts.reference_channel, x, names)
+                record["reference_channel"] = None if ref is None else names[ref]
+                result = _learn_rsl(t, x, names, ref, opts, record, progress, source)
+        except NoRhythmError as exc:
+            hint, period = slower_than_the_band(t, x, opts.band)
+            if hint:
+                slower = NoRhythmError(f"{exc}; {hint}")
+                slower.slower_period = period
+                raise slower from None
+            raise
     else:
         ref = _reference(opts.reference_channel, x, names)
         record["reference_channel"] = names[ref]
@@ -200,6 +212,32 @@ def learn(
         else:
             result = learn_afs(t, x, names, mean, scale, ref, opts, record, progress, source)
     return LearnResult(result[0], result[1], result[2], record, _time.perf_counter() - started)
+
+
+#: A repetition slower than the band is named in the refusal when it is this clear (combined
+#: autocorrelation, share of the motion) and the recording holds this many of its periods. Smooth
+#: noise (moving averages of 0.5-4 s over 20 and 45 s, 960 draws) passed none: the clearest was 77 %
+#: alike and failed another of the three.
+SLOWER_HINT = dict(strength=0.7, share=0.5, cycles=3.0)
+
+
+def slower_than_the_band(t, x, band) -> tuple[str, float | None]:
+    """A note for a refusal when the recording repeats clearly at a period up to twice the band's
+    longest (a person lifting both arms every 6 s, below a 0.2 Hz band): the period and the band
+    that looks for it, and the period; ("", None) otherwise. (At that band rsl learned lifts every 5-7 s within 1 %; of
+    lifts every 7.5-9 s in 45 s, it learned three of six, refused two and took one 11 % short.)"""
+    lo, hi = (float(b) for b in band)
+    try:
+        e = _metrics.estimate_period(t, x, band=(lo / 2, lo))
+    except LearningError:
+        return "", None
+    if not (e.found and e.strength >= SLOWER_HINT["strength"] and e.share >= SLOWER_HINT["share"]
+            and e.cycles >= SLOWER_HINT["cycles"]):
+        return "", None
+    wider = f"{lo / 2:g}, {hi:g}"
+    return (f"the motion repeats at {e.period:.3g} s ({100 * e.strength:.0f} % alike one period later, "
+            f"{e.cycles:.1f} periods), slower than the band's longest period {1 / lo:.3g} s: "
+            f"band=({wider}) (--band {wider.replace(' ', '')}) looks for it there"), float(e.period)
 
 
 def _reference(channel, x, names) -> int:

@@ -85,7 +85,12 @@ class PeriodEstimate:
         return [str(names[i]) for i in self.carrier_channels]
 
 
-def estimate_period(time, signals, band=(0.2, 5.0)) -> PeriodEstimate:
+#: The band the period is looked for in by default (Hz): the core's, from a lift of the arms every
+#: 5 s to a 5 Hz shake.
+DEFAULT_BAND_HZ = tuple(round(w / (2 * np.pi), 12) for w in (_core.PeriodOptions().band_low, _core.PeriodOptions().band_high))
+
+
+def estimate_period(time, signals, band=DEFAULT_BAND_HZ) -> PeriodEstimate:
     """Period of the common rhythm of ``signals`` from their autocorrelation.
 
     Every moving channel's normalised autocorrelation is weighted by its share of the motion

@@ -43,6 +43,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from .cleaning import summary_lines, time_used
+from .metrics import DEFAULT_BAND_HZ
 from .learned import kept_round
 from .retarget import retargeting_line
 
@@ -647,7 +648,7 @@ def held_joints(demo, tol: float = 1e-6) -> list[str]:
     return [n for n, sd in zip(demo.joint_names, a.std(axis=0)) if not sd > tol]
 
 
-def period_estimate(demo, band=(0.2, 5.0), names: Sequence[str] | None = None):
+def period_estimate(demo, band=DEFAULT_BAND_HZ, names: Sequence[str] | None = None):
     """:func:`pcpg.metrics.estimate_period` of the demonstration's joints ``names`` (default all),
     or None when the samples cannot be examined (the reason is then in the learner's error)."""
     from .errors import LearningError
@@ -669,10 +670,10 @@ def _band(options) -> tuple[float, float]:
         lo, hi = (float(b) for b in band)
         return lo, hi
     except (TypeError, ValueError):
-        return 0.2, 5.0
+        return DEFAULT_BAND_HZ
 
 
-def plot_period(estimate, path, names: Sequence[str] = (), *, band=(0.2, 5.0), learned_period: float | None = None,
+def plot_period(estimate, path, names: Sequence[str] = (), *, band=DEFAULT_BAND_HZ, learned_period: float | None = None,
                 held: Sequence[str] = (), reason: str = ""):
     """The demonstration's autocorrelation against lag (s), as :func:`pcpg.metrics.estimate_period`
     combines it, with the period estimate (where round 0 of repeated suggestion learning starts),
@@ -1326,7 +1327,7 @@ def write_report(directory, *, demonstration=None, learn_result=None, pattern=No
     return out
 
 
-def failure_observations(demonstration, estimate, band=(0.2, 5.0)) -> list[str]:
+def failure_observations(demonstration, estimate, band=DEFAULT_BAND_HZ) -> list[str]:
     """Plain sentences on what the period estimate says about a demonstration that could not be
     learned (read with the failure's reason)."""
     notes = []
@@ -1359,7 +1360,7 @@ def failure_observations(demonstration, estimate, band=(0.2, 5.0)) -> list[str]:
     return notes
 
 
-def write_failure_report(directory, *, demonstration, reason: str, band=(0.2, 5.0), method: str | None = None,
+def write_failure_report(directory, *, demonstration, reason: str, band=DEFAULT_BAND_HZ, method: str | None = None,
                          title: str = "pcpg: learning failed") -> Path:
     """Write ``report.html`` (self-contained) into ``directory`` for a demonstration that could not
     be learned: the reason at the top, the demonstration (every moving joint over the whole
