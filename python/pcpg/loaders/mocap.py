@@ -106,8 +106,9 @@ def _positive(value, what, path, line):
     return v
 
 
-def _rows(lines, width, path):
-    """Data rows padded to ``width`` fields (exports drop trailing lost markers), as (T, width)."""
+def _frames(lines, width, path):
+    """The data rows padded to ``width`` fields (exports drop trailing lost markers), (T, width),
+    and their line numbers."""
     rows, numbers = [], []
     for ln, s in lines:
         if not s.strip():
@@ -121,7 +122,9 @@ def _rows(lines, width, path):
             f = f[:width]
         rows.append(_values(f + [""] * (width - len(f)), path, ln))
         numbers.append(ln)
-    return rows, numbers
+    if len(rows) < MIN_FRAMES:
+        raise DemonstrationError(f"too few frames ({len(rows)}); need at least {MIN_FRAMES}", path=path)
+    return np.vstack(rows), numbers
 
 
 def _times(frames, times, rate, path, numbers):
@@ -137,7 +140,7 @@ def _times(frames, times, rate, path, numbers):
     else:
         t = None
     if rate is None:
-        return t, False
+        return t, True
     if frames is not None and np.all(np.isfinite(frames)) and np.all(np.diff(frames) > 0):
         by_frame = (frames - frames[0]) / rate
     else:
@@ -183,20 +186,16 @@ def parse_trc(text: str, path=None, *, joint_map=None, frame_rate=None, units=No
                                      path=path, line=nl)
     width = 2 + 3 * len(names)
     body = [(ln, s) for ln, s in lines if ln > xl]
-    rows, numbers = _rows(body, width, path)
-    T = len(rows)
-    if T < MIN_FRAMES:
-        raise DemonstrationError(f"too few frames ({T}); need at least {MIN_FRAMES}", path=path)
-    data = np.vstack(rows)
+    data, numbers = _frames(body, width, path)
     if frame_rate is not None:
-        t, timing = np.arange(T) / float(frame_rate), {"frame_rate": float(frame_rate)}
+        t, timing = np.arange(len(data)) / float(frame_rate), {"frame_rate": float(frame_rate)}
     else:
         t, own = _times(data[:, 0], data[:, 1], rate, path, numbers)
         timing = {"frame_rate": rate, "times": "the Time column" if own else "Frame# / DataRate"}
     points, confidence, mapping = _markers(names, data[:, 2:], path, joint_map, nl)
     return PointRecording(
         time=t, points=points, confidence=confidence, units=unit, up_axis=up_axis, sides="labels",
-        source={"format": "trc", "joints": names, "joint_map": dict(mapping), "input_frames": T,
+        source={"format": "trc", "joints": names, "joint_map": dict(mapping), "input_frames": len(data),
                 "declared_rate": rate, **timing},
     )
 
@@ -257,22 +256,16 @@ def parse_qualisys_tsv(text: str, path=None, *, joint_map=None, frame_rate=None,
             raise DemonstrationError(f"a row of {probe} fields does not hold X Y Z for the {len(names)} markers "
                                      "of MARKER_NAMES", path=path, line=body[0][0])
     width = first + 3 * len(names)
-    rows, numbers = _rows(body, width, path)
-    T = len(rows)
-    if T < MIN_FRAMES:
-        raise DemonstrationError(f"too few frames ({T}); need at least {MIN_FRAMES}", path=path)
-    data = np.vstack(rows)
+    data, numbers = _frames(body, width, path)
     if frame_rate is not None:
-        t, timing = np.arange(T) / float(frame_rate), {"frame_rate": float(frame_rate)}
-    elif first or rate is not None:
+        t, timing = np.arange(len(data)) / float(frame_rate), {"frame_rate": float(frame_rate)}
+    else:
         t, own = _times(data[:, 0] if first else None, data[:, 1] if first == 2 else None, rate, path, numbers)
         if t is None:
             raise DemonstrationError("no FREQUENCY header line and no time column; pass frame_rate=", path=path)
         timing = {"frame_rate": rate, "times": "the Time column" if own else "frames / FREQUENCY"}
-    else:
-        raise DemonstrationError("no FREQUENCY header line and no time column; pass frame_rate=", path=path)
     points, confidence, mapping = _markers(names, data[:, first:], path, joint_map, names_line)
     return PointRecording(
         time=t, points=points, confidence=confidence, units=unit, up_axis=up_axis, sides="labels",
-        source={"format": "qualisys", "joints": names, "joint_map": dict(mapping), "input_frames": T, **timing},
+        source={"format": "qualisys", "joints": names, "joint_map": dict(mapping), "input_frames": len(data), **timing},
     )
