@@ -41,7 +41,7 @@ from .options import (AUTO_RK4_ABOVE, DEFAULT_BAND_HZ, INTEGRATORS, OPTIONS, Poo
                       resolve_integrator, resolve_options)
 from .pattern import Pattern
 
-__all__ = ["learn", "spread_frequencies"]
+__all__ = ["learn", "spread_frequencies", "slower_than_the_band"]
 
 
 def _as_signal(time, signals, names):
@@ -222,10 +222,11 @@ SLOWER_HINT = dict(strength=0.7, share=0.5, cycles=3.0)
 
 
 def slower_than_the_band(t, x, band) -> tuple[str, float | None]:
-    """A note for a refusal when the recording repeats clearly at a period up to twice the band's
-    longest (a person lifting both arms every 6 s, below a 0.2 Hz band): the period and the band
-    that looks for it, and the period; ("", None) otherwise. (At that band rsl learned lifts every 5-7 s within 1 %; of
-    lifts every 7.5-9 s in 45 s, it learned three of six, refused two and took one 11 % short.)"""
+    """The note a refusal gets when the recording repeats clearly at a period up to twice the
+    band's longest (a person lifting both arms every 6 s, below a 0.2 Hz band), and that period;
+    ("", None) otherwise. The note names the period and a band that looks for it. (At that band
+    rsl learned generated lifts every 5-7 s within 1 %; of lifts every 7.5-9 s in 45 s it learned
+    three of six, refused two and took one 11 % short.)"""
     lo, hi = (float(b) for b in band)
     try:
         e = _metrics.estimate_period(t, x, band=(lo / 2, lo))

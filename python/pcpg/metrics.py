@@ -87,7 +87,8 @@ class PeriodEstimate:
 
 #: The band the period is looked for in by default (Hz): the core's, from a lift of the arms every
 #: 5 s to a 5 Hz shake.
-DEFAULT_BAND_HZ = tuple(round(w / (2 * np.pi), 12) for w in (_core.PeriodOptions().band_low, _core.PeriodOptions().band_high))
+_PERIOD = _core.PeriodOptions()
+DEFAULT_BAND_HZ = (round(_PERIOD.band_low / (2 * np.pi), 12), round(_PERIOD.band_high / (2 * np.pi), 12))
 
 
 def estimate_period(time, signals, band=DEFAULT_BAND_HZ) -> PeriodEstimate:

@@ -43,8 +43,8 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from .cleaning import summary_lines, time_used
-from .metrics import DEFAULT_BAND_HZ
 from .learned import kept_round
+from .metrics import DEFAULT_BAND_HZ
 from .retarget import retargeting_line
 
 __all__ = ["write_report", "write_failure_report", "key_numbers", "observations", "held_joints", "period_estimate",
