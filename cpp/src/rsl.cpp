@@ -167,6 +167,10 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
   const SignalView* cur = &taught;
   std::vector<double> warp_times, warp_values, warp_slopes;
   bool warped = false;
+  // The slowest fundamental the recording can hold: a rhythm must repeat at least twice in it;
+  // below that, multiples of the loop's own frequency 1/D (which replaying the recording
+  // creates) would pass for a fundamental, and an oscillator started there drifts towards 0.
+  const double slowest = std::max(o.band_low, tune.min_periods * kTwoPi / D);
   double fundamental_prev = 0.0, error_prev = 1e300;
   Eigen::VectorXd offset_prev = Eigen::VectorXd::Zero(C);
   bool fundamental_stable = false;
@@ -264,9 +268,7 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
     const rsl::OscillatorReading reading = rsl::read_oscillators(samples, schedule, rec.history, loop_length, tune);
     std::vector<std::vector<rsl::Peak>> peaks = rsl::channel_peaks(learner, reading, o);
     const double ceiling_guess = o.harmonic_ceiling > 0.0 ? o.harmonic_ceiling : nyquist_quarter;
-    // A rhythm must repeat at least twice in the recording; below that, multiples of the loop's
-    // own frequency 1/D (which replaying the recording creates) would pass for a fundamental.
-    double lowest = std::max(o.band_low, tune.min_periods * kTwoPi / D);
+    double lowest = slowest;
     if (round == 0) lowest = std::max(lowest, first.slowest * tune.first_round_floor);
     // The final round learns the cycle of the fundamental the rounds settled on: only that one
     // (within confirm_fundamental) is looked for, and a component the last whole periods hold at
@@ -352,7 +354,6 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
 
     // ---- Re-suggest ---------------------------------------------------------------------------
     const bool stable = fundamental_prev > 0.0 && std::abs(wf / fundamental_prev - 1.0) < tune.stable_fundamental;
-    const double slowest = std::max(o.band_low, tune.min_periods * kTwoPi / D);
     rsl::Resuggestion next =
         rsl::resuggest(peaks, fit, frozen, active, C, wf, ceiling, slowest, stable, ref_channel, loop_length, o);
 

@@ -23,6 +23,7 @@ import numpy as np
 
 from . import _core
 from .errors import LearningError
+from .options import DEFAULT_BAND_HZ  # the band the period is looked for in by default (Hz)
 
 __all__ = ["PeriodEstimate", "cycle_error", "estimate_period", "repeat_error", "waveform_error"]
 
@@ -83,12 +84,6 @@ class PeriodEstimate:
     def carriers(self, names) -> list[str]:
         """Names of the channels that carry the rhythm (:attr:`carrier_channels`), strongest first."""
         return [str(names[i]) for i in self.carrier_channels]
-
-
-#: The band the period is looked for in by default (Hz): the core's, from a lift of the arms every
-#: 5 s to a 5 Hz shake.
-_PERIOD = _core.PeriodOptions()
-DEFAULT_BAND_HZ = (round(_PERIOD.band_low / (2 * np.pi), 12), round(_PERIOD.band_high / (2 * np.pi), 12))
 
 
 def estimate_period(time, signals, band=DEFAULT_BAND_HZ) -> PeriodEstimate:

@@ -44,7 +44,7 @@ import numpy as np
 
 from .cleaning import summary_lines, time_used
 from .learned import kept_round
-from .metrics import DEFAULT_BAND_HZ
+from .options import DEFAULT_BAND_HZ
 from .retarget import retargeting_line
 
 __all__ = ["write_report", "write_failure_report", "key_numbers", "observations", "held_joints", "period_estimate",

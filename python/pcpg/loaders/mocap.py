@@ -14,7 +14,7 @@ import re
 import numpy as np
 
 from ..errors import DemonstrationError
-from ._common import MAX_ABS_VALUE, MIN_FRAMES, PointRecording, timestamps_to_seconds
+from ._common import MIN_FRAMES, PointRecording, parse_floats, timestamps_to_seconds
 from .names import combine_points, resolve_names
 
 __all__ = ["parse_trc", "parse_qualisys_tsv", "is_trc", "is_qualisys_tsv"]
@@ -46,23 +46,11 @@ def is_qualisys_tsv(first_line: str) -> bool:
 
 
 def _values(fields, path, line):
-    """Marker coordinates of a data row; NaN where a field is empty or marks a lost marker."""
-    out = np.empty(len(fields))
-    for k, f in enumerate(fields):
-        if f.lower() in _MISSING:
-            out[k] = np.nan
-            continue
-        try:
-            if "_" in f:
-                raise ValueError(f)
-            v = float(f)
-        except ValueError:
-            shown = f if len(f) <= 30 else f[:27] + "..."
-            raise DemonstrationError(f"text {shown!r} in numeric field (column {k + 1})",
-                                     path=path, line=line) from None
-        if np.isinf(v) or abs(v) > MAX_ABS_VALUE:
-            raise DemonstrationError(f"value {f!r} is out of range (column {k + 1})", path=path, line=line)
-        out[k] = v
+    """Marker coordinates of a data row; NaN where a field is empty or marks a lost marker (the
+    others are read as every text format reads its numbers)."""
+    lost = np.array([f.lower() in _MISSING for f in fields], dtype=bool)
+    out = np.asarray(parse_floats(["0" if gone else f for f, gone in zip(fields, lost)], path, line), dtype=float)
+    out[lost] = np.nan
     return out
 
 
