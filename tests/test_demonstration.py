@@ -182,38 +182,50 @@ def test_a_raise_and_a_lowering_without_waves_are_not_a_rhythm():
     assert (seg["start"], seg["stop"]) == (0, t.size) and seg["reason"] != "ok", seg
 
 
-def test_a_lift_slower_than_the_band_is_refused_with_the_band_that_learns_it(tmp_path):
-    """A person lifting both outstretched arms seven times in 45 s (a 6.2 s period, 0.16 Hz) in
-    front of a Kinect: slower than the default band (0.2-5 Hz). The band is not widened by default
-    (down to 0.1 Hz, smooth noise repeats "clearly enough" about three times as often), but the
-    refusal names the period it found below the band and a band that looks for it there, and that
-    band learns it, with rsl and the Fourier fit."""
+def _lifts(path, period, lifts, rest=1.5, rate=30.0):
+    """A generated Kinect take of a person facing the sensor who lifts both outstretched arms
+    ``lifts`` times every ``period`` s, still for ``rest`` s before and after (1 cm of noise)."""
     from scipy.spatial.transform import Rotation
 
     from pcpg.testing.recordings import body_points, write_kinect
 
-    rate, period, lifts, rest = 30.0, 6.2, 7, 1.5
     t = np.arange(int((2 * rest + lifts * period) * rate)) / rate
     u = np.clip(t - rest, 0.0, lifts * period)
     s = np.where((t > rest) & (t < rest + lifts * period), 0.5 - 0.5 * np.cos(2 * np.pi * u / period), 0.0)
     left = np.column_stack([1.5 - 2.5 * s, 0.15 + 0.5 * s, -1.0 + 0 * s, -0.05 + 0 * s])
     P = body_points(left, left * [1, -1, -1, -1], up_axis="+y")
-    facing = Rotation.from_euler("y", 90, degrees=True)  # the person faces the sensor
+    facing = Rotation.from_euler("y", 90, degrees=True)
     rng = np.random.default_rng(1)
     P = {k: facing.apply(v) + [0.1, 0.9, 2.4] + rng.normal(0, 0.01, v.shape) for k, v in P.items()}
+    write_kinect(path, t, P)
+    return pcpg.load_demonstration(path)
+
+
+def test_a_slow_lift_is_learned_within_the_default_band(tmp_path):
+    """Lifting both arms seven times in 45 s (every 6.2 s, 0.16 Hz), as in a rehabilitation
+    exercise: the default band reaches 0.15 Hz (6.67 s), and rsl and the Fourier fit learn it."""
+    assert pcpg.options.DEFAULT_BAND_HZ == (0.15, 5.0)
+    demo = _lifts(tmp_path / "lift.txt", 6.2, 7)
+    for method in ("rsl", "fourier"):
+        assert pcpg.learn(demo, method=method).pattern.period == pytest.approx(6.2, rel=0.01), method
+
+
+def test_a_lift_slower_than_the_band_is_refused_with_the_band_that_learns_it(tmp_path):
+    """Five lifts in 43 s (every 8 s, 0.125 Hz): slower than the default band (0.15-5 Hz). The band
+    is not widened further by default (down to 0.1 Hz, smooth noise repeats "clearly enough" about
+    three times as often as at 0.2 Hz), but the refusal names the period it found below the band
+    and a band that looks for it there, and that band learns it, with rsl and the Fourier fit."""
     f = tmp_path / "lift.txt"
-    write_kinect(f, t, P)
-    demo = pcpg.load_demonstration(f)
-    assert pcpg.options.DEFAULT_BAND_HZ == (0.2, 5.0)
+    demo = _lifts(f, 8.0, 5)
     for method in ("rsl", "fourier"):
         with pytest.raises(pcpg.NoRhythmError) as e:
             pcpg.learn(demo, method=method)
         got = float(str(e.value).split("the motion repeats at ")[1].split(" s")[0])
-        assert got == pytest.approx(period, rel=0.03), str(e.value)
-        assert e.value.slower_period == pytest.approx(period, rel=0.03) and str(f) in str(e.value)
-        assert "band=(0.1, 5) (--band 0.1,5) looks for it there" in str(e.value)
-        learned = pcpg.learn(demo, method=method, options={"band": (0.1, 5.0)})
-        assert learned.pattern.period == pytest.approx(period, rel=0.02), method
+        assert got == pytest.approx(8.0, rel=0.03), str(e.value)
+        assert e.value.slower_period == pytest.approx(8.0, rel=0.03) and str(f) in str(e.value)
+        assert "band=(0.075, 5) (--band 0.075,5) looks for it there" in str(e.value)
+        learned = pcpg.learn(demo, method=method, options={"band": (0.075, 5.0)})
+        assert learned.pattern.period == pytest.approx(8.0, rel=0.02), method
 
 
 def test_smooth_noise_gets_no_slower_rhythm_named():
@@ -226,7 +238,7 @@ def test_smooth_noise_gets_no_slower_rhythm_named():
     for seed in range(6):
         rng = np.random.default_rng(seed)
         x = np.convolve(rng.normal(size=t.size + 29), np.ones(30) / 30, mode="valid")
-        assert slower_than_the_band(t, x, (0.2, 5.0)) == ("", None)
+        assert slower_than_the_band(t, x, pcpg.options.DEFAULT_BAND_HZ) == ("", None)
         try:
             pcpg.learn(t, x)
         except pcpg.NoRhythmError as e:

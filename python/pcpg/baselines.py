@@ -65,7 +65,7 @@ def learn_afs(t, x, names, mean, scale, ref, opts: AfsOptions, record: dict, pro
     w0 = opts.initial_frequency
     if w0 is None:
         lo, hi = opts.band
-        w0 = 2 * np.pi * math.sqrt(lo * hi)
+        w0 = 2 * np.pi * (1.0 if lo <= 1.0 <= hi else math.sqrt(lo * hi))
     learn_time, split, tail_fraction, dt = opts.learn_time, opts.splice_fraction, opts.tail_fraction, opts.dt
     # the fastest term of the series turns at m w0 (the phase oscillator itself at w0)
     integrator = resolve_integrator(opts.integrator, m * w0, dt)

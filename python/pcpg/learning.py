@@ -216,17 +216,17 @@ def learn(
 
 #: A repetition slower than the band is named in the refusal when it is this clear (combined
 #: autocorrelation, share of the motion) and the recording holds this many of its periods. Smooth
-#: noise (moving averages of 0.5-4 s over 20 and 45 s, 960 draws) passed none: the clearest was 77 %
-#: alike and failed another of the three.
+#: noise (moving averages of 0.5-4 s over 20 and 45 s, 960 draws) passed none below the default
+#: band: the clearest was 86 % alike but held 1.8 periods.
 SLOWER_HINT = dict(strength=0.7, share=0.5, cycles=3.0)
 
 
 def slower_than_the_band(t, x, band) -> tuple[str, float | None]:
     """The note a refusal gets when the recording repeats clearly at a period up to twice the
-    band's longest (a person lifting both arms every 6 s, below a 0.2 Hz band), and that period;
+    band's longest (a person lifting both arms every 8 s, below a 0.15 Hz band), and that period;
     ("", None) otherwise. The note names the period and a band that looks for it. (At that band
-    rsl learned generated lifts every 5-7 s within 1 %; of lifts every 7.5-9 s in 45 s it learned
-    three of six, refused two and took one 11 % short.)"""
+    rsl learned generated lifts every 7, 7.5 and 8 s in 45 s within 1 %, but for one of the two
+    takes of 7.5 s, which it refused.)"""
     lo, hi = (float(b) for b in band)
     try:
         e = _metrics.estimate_period(t, x, band=(lo / 2, lo))

@@ -267,7 +267,8 @@ class AfsOptions(_Oscillators):
     learning_rate: float = _option(_AFS.learning_rate, "eta, the learning rate of the coefficients (1/s)",
                                    "float", "ETA")
     initial_frequency: float | None = _option(
-        None, "Omega at the start (rad/s); default the geometric middle of band", "float", "RAD_S")
+        None, "Omega at the start (rad/s); default 1 Hz, the tempo of a wave or a step (the geometric "
+              "middle of band when band excludes it)", "float", "RAD_S")
     splice_fraction: float = _option(
         0.4, "the recording is replayed whole for this fraction of learn_time, then over a window of a whole "
              "number of the learned periods with the smallest seam; 1 keeps the whole recording", "float", "F")

@@ -30,7 +30,7 @@
 namespace pcpg {
 
 struct PeriodOptions {
-  double band_low = 2.0 * 3.14159265358979323846 * 0.2;   ///< lowest fundamental (rad/s)
+  double band_low = 2.0 * 3.14159265358979323846 * 0.15;  ///< lowest fundamental (rad/s)
   double band_high = 2.0 * 3.14159265358979323846 * 5.0;  ///< highest fundamental (rad/s)
   /// A peak counts when it rises this far above the lowest value of the autocorrelation at
   /// shorter lags: the slow decay of a smooth, slow motion is not a repetition.

@@ -194,7 +194,7 @@ enum class StopReason {
 const char* to_string(StopReason reason) noexcept;
 
 struct RslOptions {
-  double band_low = 2.0 * 3.14159265358979323846 * 0.2;   ///< lowest fundamental (rad/s)
+  double band_low = 2.0 * 3.14159265358979323846 * 0.15;  ///< lowest fundamental (rad/s)
   double band_high = 2.0 * 3.14159265358979323846 * 5.0;  ///< highest fundamental (rad/s)
   /// Highest harmonic frequency (rad/s); <= 0: min(12 w_f, a quarter of the sampling rate).
   double harmonic_ceiling = 0.0;
