@@ -509,7 +509,7 @@ def test_format_override_and_unknown_format(tmp_path):
         load_demonstration(f, format="kinect")
     assert f"{f}, line 1" in str(e.value)
     with pytest.raises(DemonstrationError, match="unknown format") as e:
-        load_demonstration(f, format="c3d")
+        load_demonstration(f, format="fbx")
     assert str(f) in str(e.value)
     g = tmp_path / "x.txt"
     g.write_text("1 2 3\n4 5 6\n")

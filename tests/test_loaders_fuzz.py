@@ -1,4 +1,5 @@
-"""Random and mutated text fed to every parser: nothing but DemonstrationError escapes."""
+"""Random and mutated text (and mutated C3D bytes) fed to every parser: nothing but
+DemonstrationError escapes."""
 
 from __future__ import annotations
 
@@ -13,8 +14,8 @@ from scipy.spatial.transform import Rotation
 
 from pcpg.errors import DemonstrationError
 from pcpg.loaders import load_demonstration
-from pcpg.testing.recordings import (body_points, write_angles, write_bvh, write_kinect, write_msr, write_positions,
-                                     write_qualisys_tsv, write_trc)
+from pcpg.testing.recordings import (body_points, write_angles, write_bvh, write_c3d, write_kinect, write_msr,
+                                     write_positions, write_qualisys_tsv, write_trc)
 
 FORMATS = ["msr3d", "kinect", "positions", "bvh", "angles", "trc", "qualisys"]
 SETTINGS = settings(max_examples=100, deadline=None, database=None, suppress_health_check=[HealthCheck.too_slow])
@@ -43,10 +44,15 @@ def _base_texts():
         write_qualisys_tsv(d / "q", 15.0, markers, lost={"RELB": [2]})
         for fmt, name in zip(FORMATS, "mkpbatq"):
             out[fmt] = (d / name).read_text()
+        for processor in ("intel", "dec", "mips"):
+            for scale in (-0.1, 0.01):
+                write_c3d(d / "c", 15.0, markers, processor=processor, scale=scale, analog=2, lost={"LELB": [4]})
+                out[("c3d", processor, scale)] = (d / "c").read_bytes()
     return out
 
 
 BASE = _base_texts()
+C3D = [k for k in BASE if isinstance(k, tuple)]
 TOKENS = ["nan", "inf", "-inf", "1e999", "1e308", "-0", "0", "", " ", ",", "\n", "{", "}", "JOINT", "ROOT", "End Site",
           "CHANNELS 7", "CHANNELS 3", "OFFSET", "MOTION", "Frames: 3", "Frame Time: 0", "time", "LShoulderPitch",
           "x", ".x", "1e-300", "-1", "abc", "\t", "HIERARCHY", "#", "\x00", "é"]  # fmt: skip
@@ -109,6 +115,38 @@ def _feed(workdir, text, fmt, **kw):
 def test_base_texts_load(workdir):
     for fmt in FORMATS:
         assert _feed(workdir, BASE[fmt], fmt) is not None, fmt
+    for key in C3D:
+        assert _feed(workdir, BASE[key], "c3d") is not None, key
+        assert _feed(workdir, BASE[key], None) is not None, key  # told by its bytes
+
+
+@st.composite
+def mutated_bytes(draw, key):
+    """A C3D file with bytes set, inserted, deleted or cut; most changes land in the header and
+    the parameter section, where one byte decides how the rest is read."""
+    b = bytearray(BASE[key])
+    for _ in range(draw(st.integers(1, 4))):
+        kind = draw(st.sampled_from(["set", "set", "set", "insert", "delete", "truncate"]))
+        where = draw(st.one_of(st.integers(0, min(len(b), 1024)), st.integers(0, len(b))))
+        if kind == "set" and where < len(b):
+            value = draw(st.one_of(st.integers(0, 255), st.sampled_from([0, 1, 2, 0x50, 0x7F, 0x80, 0xFF])))
+            b[where] = value
+        elif kind == "insert":
+            b[where:where] = draw(st.binary(min_size=1, max_size=8))
+        elif kind == "delete":
+            del b[where:where + draw(st.integers(1, 16))]
+        elif kind == "truncate":
+            del b[where:]
+    return bytes(b)
+
+
+@pytest.mark.parametrize("key", C3D, ids=lambda k: f"{k[1]}{k[2]}")
+@SETTINGS
+@given(data=st.data())
+def test_mutated_c3d_raises_only_demonstration_error(workdir, key, data):
+    raw = data.draw(mutated_bytes(key))
+    _feed(workdir, raw, "c3d")
+    _feed(workdir, raw, None)
 
 
 @pytest.mark.parametrize("fmt", FORMATS)
@@ -118,7 +156,7 @@ def test_mutated_text_raises_only_demonstration_error(workdir, fmt, data):
     _feed(workdir, data.draw(mutated(fmt)), fmt)
 
 
-@pytest.mark.parametrize("fmt", FORMATS + [None])
+@pytest.mark.parametrize("fmt", FORMATS + ["c3d", None])
 @SETTINGS
 @given(text=st.text(alphabet=st.characters(blacklist_categories=("Cs",)), max_size=300))
 def test_random_text_raises_only_demonstration_error(workdir, fmt, text):

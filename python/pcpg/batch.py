@@ -41,7 +41,7 @@ from .errors import one_line
 __all__ = ["learn_batch", "BatchReport", "BatchItem", "RECORDING_SUFFIXES"]
 
 #: File name endings taken as recordings when no ``pattern`` is given (case-insensitive).
-RECORDING_SUFFIXES = (".txt", ".csv", ".tsv", ".bvh", ".trc", ".skeleton", ".dat")
+RECORDING_SUFFIXES = (".txt", ".csv", ".tsv", ".bvh", ".trc", ".c3d", ".skeleton", ".dat")
 MANIFEST = "manifest.json"
 SUMMARY_JSON = "summary.json"
 SUMMARY_CSV = "summary.csv"

@@ -8,6 +8,7 @@ Formats (``format=`` names; see docs/formats.md for examples):
 ``"bvh"``        BVH motion capture
 ``"trc"``        TRC marker file of optical motion capture (OpenSim, Motion Analysis, Vicon exports)
 ``"qualisys"``   Qualisys Track Manager 3D TSV export
+``"c3d"``        C3D, the binary file of optical motion capture (Vicon, Qualisys, OptiTrack, ...)
 ``"angles"``     NAO joint-angle table with a ``time, LShoulderPitch, ...`` header
 
 Position formats go through cleaning (:mod:`pcpg.cleaning`) and retargeting
@@ -28,9 +29,10 @@ from ..cleaning import (MAX_RATE, MIN_RATE, CleaningReport, bridge_from_partner,
 from ..demonstration import Demonstration
 from ..errors import DemonstrationError
 from ..retarget import clip_to_limits, labels_mirrored, mirror_angles, retarget_arms, _swap_sides
-from ._common import MIN_FRAMES, PointRecording, data_lines, is_number, read_text, split_fields
+from ._common import MIN_FRAMES, PointRecording, data_lines, decode_text, is_number, read_bytes, split_fields
 from .bvh import read_bvh
 from .kinect import N_COLUMNS, parse_kinect_v1
+from .c3d import is_c3d, parse_c3d
 from .mocap import is_qualisys_tsv, is_trc, parse_qualisys_tsv, parse_trc
 from .msr import parse_msr3d
 from .names import CANONICAL_POINTS, resolve_names
@@ -38,7 +40,7 @@ from .tables import TIME_NAMES, parse_angles, parse_positions, played_columns
 
 __all__ = ["load_demonstration", "load_points", "detect_format", "points_to_demonstration", "FORMATS", "PointRecording", "resolve_names"]
 
-FORMATS = ("msr3d", "kinect", "positions", "bvh", "trc", "qualisys", "angles")
+FORMATS = ("msr3d", "kinect", "positions", "bvh", "trc", "qualisys", "c3d", "angles")
 _ALIASES = {"real3d": "msr3d", "msr": "msr3d", "kinect_v1": "kinect", "kinect-v1": "kinect", "csv": None,
             "qtm": "qualisys", "tsv": "qualisys"}
 _COORD = re.compile(r"^.+[._ ][xyzXYZ]$")
@@ -46,12 +48,16 @@ _UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001}
 
 
 def detect_format(path, text: str | None = None) -> str:
-    """Format name of ``path`` from its extension (``.bvh``) or its first lines."""
+    """Format name of ``path`` from its extension (``.bvh``, ``.c3d``), its first bytes (C3D) or
+    its first lines."""
     p = os.fspath(path)
-    if text is None:
-        text = read_text(p)
     if p.lower().endswith(".bvh"):
         return "bvh"
+    if text is None:
+        raw = read_bytes(p)
+        if p.lower().endswith(".c3d") or is_c3d(raw):
+            return "c3d"
+        text = decode_text(raw, p)
     if text.lstrip().startswith("{"):  # a pattern file, or inspect --json, given as a recording
         import json
 
@@ -113,16 +119,29 @@ def _resolve_format(format, path, text):
     return f
 
 
+def _read(path, format):
+    """``(format, text, raw)`` of a recording: its text for the text formats, its bytes for C3D,
+    neither for BVH (read by its own reader). C3D is told by its extension or first bytes."""
+    f = None if format is None else _ALIASES.get(str(format).lower(), str(format).lower())
+    if f is not None and f not in FORMATS:
+        raise DemonstrationError(f"unknown format {format!r}; known: {', '.join(FORMATS)}", path=path)
+    if f == "bvh":
+        return "bvh", None, None
+    raw = read_bytes(path)
+    if f == "c3d" or (f is None and (path.lower().endswith(".c3d") or is_c3d(raw))):
+        return "c3d", None, raw
+    if is_c3d(raw) and b"\x00" in raw[:512]:
+        raise DemonstrationError(f"this is a C3D file (binary), not {f} text; format='c3d' (--format c3d) reads it",
+                                 path=path)
+    text = decode_text(raw, path)
+    return _resolve_format(format, path, text), text, None
+
+
 def load_points(path, format=None, *, frame_rate=None, joint_map=None, time_units=None, units=None, up_axis=None) -> PointRecording:
     """Read a position recording (any format but ``"angles"``) without cleaning or retargeting."""
     p = os.fspath(path)
     _check_joint_map(joint_map, p)
-    if format is not None and str(format).lower() == "bvh":
-        fmt = "bvh"
-        text = None
-    else:
-        text = read_text(p)
-        fmt = _resolve_format(format, p, text)
+    fmt, text, raw = _read(p, format)
     if fmt == "bvh":
         rec = read_bvh(p, joint_map=joint_map, frame_rate=frame_rate, units=units, up_axis=up_axis)
     elif fmt == "msr3d":
@@ -135,6 +154,8 @@ def load_points(path, format=None, *, frame_rate=None, joint_map=None, time_unit
         rec = parse_trc(text, p, joint_map=joint_map, frame_rate=frame_rate, units=units, up_axis=up_axis)
     elif fmt == "qualisys":
         rec = parse_qualisys_tsv(text, p, joint_map=joint_map, frame_rate=frame_rate, units=units, up_axis=up_axis)
+    elif fmt == "c3d":
+        rec = parse_c3d(raw, p, joint_map=joint_map, frame_rate=frame_rate, units=units, up_axis=up_axis)
     else:
         raise DemonstrationError("an angle table holds no positions; use load_demonstration", path=p)
     if joint_map and fmt in ("msr3d", "kinect"):
@@ -274,11 +295,7 @@ def load_demonstration(
             parse_up_axis(up_axis)
         except (ValueError, TypeError) as exc:
             raise DemonstrationError(str(exc), path=p) from None
-    if format is not None and str(format).lower() == "bvh":
-        fmt, text = "bvh", None
-    else:
-        text = read_text(p)
-        fmt = _resolve_format(format, p, text)
+    fmt, text, _ = _read(p, format)
     opts = dict(clean=clean, max_gap=max_gap, lowpass_hz=lowpass_hz, trim=trim, resample_rate=resample_rate)
     if fmt == "angles":
         t, a, names, info = parse_angles(text, p, angle_units=angle_units, frame_rate=frame_rate, time_units=time_units)

@@ -55,6 +55,13 @@ class PointRecording:
 
 def read_text(path) -> str:
     """Text of ``path``; DemonstrationError for a missing, unreadable, binary or empty file."""
+    p = os.fspath(path)
+    return decode_text(read_bytes(p), p)
+
+
+def read_bytes(path) -> bytes:
+    """Bytes of ``path``; DemonstrationError for a missing, unreadable or too large file, or one
+    that is not a regular file."""
     from .._files import MAX_INPUT_BYTES, file_kind
 
     p = os.fspath(path)
@@ -79,6 +86,12 @@ def read_text(path) -> str:
         raise DemonstrationError(f"cannot read file ({exc.strerror})", path=p) from None
     if len(raw) > MAX_INPUT_BYTES:
         raise DemonstrationError(f"larger than the {MAX_INPUT_BYTES // 2**20} MiB a recording may have", path=p)
+    return raw
+
+
+def decode_text(raw: bytes, path) -> str:
+    """``raw`` as the text of a recording; DemonstrationError for binary, non-UTF-8 or empty data."""
+    p = os.fspath(path) if path is not None else None
     if b"\x00" in raw:
         raise DemonstrationError("binary data (NUL bytes) in a text recording", path=p)
     try:

@@ -23,11 +23,11 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from .. import nao
-from .._files import write_text
+from .._files import write_bytes, write_text
 
 __all__ = ["UPPER", "FORE", "HAND", "HALF_WIDTH", "KINECT_V1", "MSR_ORDER", "random_arm_angles", "arm_points",
            "body_points", "up_matrix", "kinect_points", "write_kinect", "write_msr", "write_positions",
-           "write_angles", "write_bvh", "write_trc", "write_qualisys_tsv"]
+           "write_angles", "write_bvh", "write_trc", "write_qualisys_tsv", "write_c3d"]
 
 UPPER, FORE, HAND = 0.30, 0.26, 0.08
 HALF_WIDTH = 0.18
@@ -230,6 +230,77 @@ def write_qualisys_tsv(path, rate, M, *, columns=True, lost=None, time_decimals=
             for m in names:
                 fields += ["0.000"] * 3 if i in lost.get(m, ()) else [f"{v * 1000.0:.3f}" for v in M[m][i]]
             fh.write("\t".join(fields) + "\n")
+
+
+def write_c3d(path, rate, M, *, processor="intel", scale=-0.1, unit="mm", lost=None, analog=0, first_frame=1,
+              labels=None, frames_param=True):
+    """A C3D file of markers ``M`` (name -> (n, 3), metres) in ``unit`` at ``rate`` Hz, as a capture
+    system writes it: the header block, one parameter block (groups POINT and ANALOG) and the
+    frames. ``processor``: "intel", "dec" (VAX floats) or "mips" (big-endian); ``scale`` < 0 stores
+    floats, > 0 16-bit integers of that many units; ``lost`` maps a marker to the frames it is lost
+    in (residual -1); ``analog`` channels of one sample per frame follow the markers; ``labels``
+    replaces the names written (``M``'s keys by default)."""
+    names = list(M) if labels is None else list(labels)
+    n = len(next(iter(M.values())))
+    code = {"intel": 84, "dec": 85, "mips": 86}[processor]
+    end = ">" if processor == "mips" else "<"
+    lost = {k: set(v) for k, v in (lost or {}).items()}
+
+    def f32(values):
+        a = np.asarray(values, dtype=end + "f4").reshape(-1)
+        if processor != "dec":
+            return a.tobytes()
+        b = np.frombuffer((a * 4.0).astype("<f4").tobytes(), dtype=np.uint8).reshape(-1, 2, 2)[:, ::-1, :]
+        return b.tobytes()
+
+    def i16(values):
+        return np.asarray(values, dtype=end + "i2").reshape(-1).tobytes()
+
+    def record(group, name, body):
+        text = name.encode("ascii")
+        return bytes([len(text), group & 0xFF]) + text + i16([len(body) + 2]) + body
+
+    def parameter(group, name, kind, dims, data):
+        return record(group, name, bytes([kind & 0xFF, len(dims)]) + bytes(dims) + data + b"\x00")
+
+    width = max(4, max(len(m) for m in names))
+    label_bytes = b"".join(m.encode("ascii").ljust(width) for m in names)
+    params = [
+        record(-1, "POINT", b"\x00"),
+        record(-2, "ANALOG", b"\x00"),
+        parameter(1, "USED", 2, [], i16([len(names)])),
+        parameter(1, "SCALE", 4, [], f32([scale])),
+        parameter(1, "RATE", 4, [], f32([rate])),
+        parameter(1, "LABELS", -1, [width, len(names)], label_bytes),
+        parameter(1, "UNITS", -1, [len(unit)], unit.encode("ascii")),
+        parameter(2, "USED", 2, [], i16([analog])),
+    ]
+    if frames_param:
+        params.insert(3, parameter(1, "FRAMES", 2, [], i16([n if n < 32768 else n - 65536])))
+    section = b"".join(params)
+    blocks = -(-(4 + len(section)) // 512)
+    param_block = bytes([1, 80, blocks, code]) + section
+    param_block = param_block.ljust(512 * blocks, b"\x00")
+    data_start = 2 + blocks
+    header = bytearray(512)
+    header[0], header[1] = 2, 0x50
+    header[2:12] = i16([len(names), analog, first_frame, first_frame + n - 1, 0])
+    header[12:16] = f32([scale])
+    header[16:20] = i16([data_start, 1])
+    header[20:24] = f32([rate])
+    k = _UNIT[unit]
+    rows = []
+    for i in range(n):
+        for m_i, m in enumerate(M):
+            gone = i in lost.get(m, ())
+            xyz = M[m][i] * k
+            if scale > 0:
+                xyz = np.round(xyz / scale)
+            rows.append([0.0, 0.0, 0.0, -1.0] if gone else [*xyz, 0.0 if scale < 0 else 0])
+        rows.append([0.5] * analog)
+    flat = [v for row in rows for v in row]
+    data = f32(flat) if scale < 0 else i16(np.round(flat).astype(int))
+    write_bytes(path, bytes(header) + param_block + data)
 
 
 def write_angles(path, time, angles, names, sep=","):
