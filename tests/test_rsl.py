@@ -144,7 +144,7 @@ def _drifting(seed):
 
 
 def test_a_drifting_tempo_is_learned_at_its_mean_with_the_shape_of_one_cycle():
-    # Not every drifting signal is learned: over seeds 0-139, 118 (84 %) end within 0.5 % of the
+    # Not every drifting signal is learned: over seeds 0-139, 119 (85 %) end within 0.5 % of the
     # mean tempo with a waveform error under 0.15; the others learn a copy resampled with a poor
     # cycle. Twenty seeds, of which 17 pass today (11, 16 and 18 do not); fewer is a regression.
     learned = []
