@@ -9,15 +9,10 @@ import pytest
 import pcpg
 from pcpg.errors import DemonstrationError
 from pcpg.loaders import FORMATS, detect_format, load_demonstration, load_points
-from pcpg.testing.recordings import body_points, write_c3d
+from pcpg.testing.recordings import write_c3d
 
-from test_loaders import _plug_in_gait, assert_close_deg, raw, smooth_arms
-
-
-def body(n, rate, seed=3, up="+z"):
-    t = np.arange(n) / rate
-    left, right = smooth_arms(t, seed=seed)
-    return t, left, right, body_points(left, right, up_axis=up, unit="m")
+from test_loaders import _plug_in_gait, assert_close_deg, raw
+from test_loaders_mocap import body, waving
 
 
 @pytest.mark.parametrize("processor", ["intel", "dec", "mips"])
@@ -75,14 +70,10 @@ def test_c3d_is_told_by_its_bytes_and_options_override_it(tmp_path):
 
 def test_a_rhythm_in_a_c3d_file_is_learned(tmp_path):
     """End to end: a 480 Hz C3D take of both arms waving at 1.6 Hz for 6 s is learned at its period."""
-    rate, hz = 480.0, 1.6
-    t = np.arange(int(6 * rate)) / rate
-    s = np.sin(2 * np.pi * hz * t)[:, None]
-    left = np.array([0.3, 0.5, -0.4, -1.0]) + s * [0.4, 0.2, 0.0, 0.4]
-    right = np.array([0.3, -0.5, 0.4, 1.0]) + s * [0.4, -0.2, 0.0, 0.4]
-    P = body_points(left, right, up_axis="+z")
+    hz = 1.6
+    t, P = waving(480.0, hz, 6.0, "+z")
     f = tmp_path / "wave.c3d"
-    write_c3d(f, rate, _plug_in_gait(P, len(t)), analog=2)
+    write_c3d(f, 480.0, _plug_in_gait(P, len(t)), analog=2)
     r = pcpg.learn(load_demonstration(f))
     assert r.pattern.period == pytest.approx(1 / hz, rel=0.01)
 

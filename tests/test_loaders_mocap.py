@@ -115,14 +115,19 @@ def test_export_times_are_frames_over_the_rate_unless_they_say_otherwise(tmp_pat
     assert rec.source["times"] == "the Time column" and np.allclose(np.diff(rec.time), 1 / 50.0, atol=1e-6)
 
 
-def test_a_rhythm_in_a_trc_file_is_learned(tmp_path):
-    """End to end: a 100 Hz TRC take of both arms waving at 1.25 Hz for 8 s is learned at its period."""
-    rate, hz = 100.0, 1.25
-    t = np.arange(int(8 * rate)) / rate
+def waving(rate, hz, seconds, up_axis):
+    """Both arms waving at ``hz`` for ``seconds``: sample times and body points."""
+    t = np.arange(int(seconds * rate)) / rate
     s = np.sin(2 * np.pi * hz * t)[:, None]
     left = np.array([0.3, 0.5, -0.4, -1.0]) + s * [0.4, 0.2, 0.0, 0.4]
     right = np.array([0.3, -0.5, 0.4, 1.0]) + s * [0.4, -0.2, 0.0, 0.4]
-    P = body_points(left, right, up_axis="+y")
+    return t, body_points(left, right, up_axis=up_axis)
+
+
+def test_a_rhythm_in_a_trc_file_is_learned(tmp_path):
+    """End to end: a 100 Hz TRC take of both arms waving at 1.25 Hz for 8 s is learned at its period."""
+    hz = 1.25
+    t, P = waving(100.0, hz, 8.0, "+y")
     f = tmp_path / "wave.trc"
     write_trc(f, t, _plug_in_gait(P, len(t)), unit="mm")
     r = pcpg.learn(load_demonstration(f))
