@@ -107,14 +107,13 @@ def detect_format(path, text: str | None = None) -> str:
     )
 
 
-def _resolve_format(format, path, text):
+def _format_name(format, path):
+    """The format ``format=`` names (aliases resolved), or None to detect it."""
     if format is None:
-        return detect_format(path, text)
+        return None
     f = str(format).lower()
     f = _ALIASES.get(f, f)
-    if f is None:
-        return detect_format(path, text)
-    if f not in FORMATS:
+    if f is not None and f not in FORMATS:
         raise DemonstrationError(f"unknown format {format!r}; known: {', '.join(FORMATS)}", path=path)
     return f
 
@@ -122,9 +121,7 @@ def _resolve_format(format, path, text):
 def _read(path, format):
     """``(format, text, raw)`` of a recording: its text for the text formats, its bytes for C3D,
     neither for BVH (read by its own reader). C3D is told by its extension or first bytes."""
-    f = None if format is None else _ALIASES.get(str(format).lower(), str(format).lower())
-    if f is not None and f not in FORMATS:
-        raise DemonstrationError(f"unknown format {format!r}; known: {', '.join(FORMATS)}", path=path)
+    f = _format_name(format, path)
     if f == "bvh":
         return "bvh", None, None
     raw = read_bytes(path)
@@ -134,7 +131,7 @@ def _read(path, format):
         raise DemonstrationError(f"this is a C3D file (binary), not {f} text; format='c3d' (--format c3d) reads it",
                                  path=path)
     text = decode_text(raw, path)
-    return _resolve_format(format, path, text), text, None
+    return f or detect_format(path, text), text, None
 
 
 def load_points(path, format=None, *, frame_rate=None, joint_map=None, time_units=None, units=None, up_axis=None) -> PointRecording:
