@@ -228,6 +228,24 @@ def test_a_failure_report_of_a_short_recording_shows_the_period_beyond_two_perio
     assert numbers["period estimate: carried by"][0] in ("LShoulderPitch", "LElbowRoll")
 
 
+def test_a_failure_report_of_a_rhythm_slower_than_the_band_draws_it(tmp_path, figures):
+    """Both arms lifted every 8 s, slower than the default band's longest period (6.67 s): the
+    autocorrelation is drawn below the band, to 13.3 s, with the repetition at 8 s, and the key
+    numbers name it."""
+    t, a = waving(44.0, period=8.0)
+    demo = _demo(t, a)
+    lo = pcpg.options.DEFAULT_BAND_HZ[0]
+    out = report.write_failure_report(tmp_path / "f", demonstration=demo, reason="the motion repeats at 8 s")
+    text = html.unescape(out.read_text(encoding="utf-8"))
+    assert "because the motion repeats slower than the band's longest period (6.67 s" in text
+    ax = figures[0].axes[0]
+    assert ax.get_xlim()[1] > 1 / lo * 1.5  # the curve goes on below the band
+    assert any(x == pytest.approx(8.0, rel=0.02) for x in _vertical_lines(ax))
+    numbers = json.loads((tmp_path / "f" / "report.json").read_text())
+    assert numbers["period estimate: slower than the band"] == pytest.approx(8.0, rel=0.02)
+    assert numbers["period estimate: period"] is None  # within the band: none
+
+
 def test_a_failure_report_of_the_builtin_demonstration_shades_what_the_loader_trimmed(tmp_path, figures):
     demo = default_demonstration(arms="left")
     report.write_failure_report(tmp_path / "f", demonstration=demo, reason="a reason")
