@@ -41,7 +41,7 @@ from .options import (AUTO_RK4_ABOVE, DEFAULT_BAND_HZ, INTEGRATORS, OPTIONS, Poo
                       resolve_integrator, resolve_options)
 from .pattern import Pattern
 
-__all__ = ["learn", "spread_frequencies", "slower_than_the_band"]
+__all__ = ["learn", "spread_frequencies", "slower_estimate", "slower_than_the_band"]
 
 
 def _as_signal(time, signals, names):
@@ -221,20 +221,29 @@ def learn(
 SLOWER_HINT = dict(strength=0.7, share=0.5, cycles=3.0)
 
 
+def slower_estimate(t, x, band):
+    """The period estimate (:func:`pcpg.metrics.estimate_period`) between half the band's low end
+    and its low end when it is as clear as SLOWER_HINT asks, else None."""
+    lo = float(band[0])
+    try:
+        e = _metrics.estimate_period(t, x, band=(lo / 2, lo))
+    except LearningError:
+        return None
+    clear = (e.found and e.strength >= SLOWER_HINT["strength"] and e.share >= SLOWER_HINT["share"]
+             and e.cycles >= SLOWER_HINT["cycles"])
+    return e if clear else None
+
+
 def slower_than_the_band(t, x, band) -> tuple[str, float | None]:
     """The note a refusal gets when the recording repeats clearly at a period up to twice the
     band's longest (a person lifting both arms every 8 s, below a 0.15 Hz band), and that period;
     ("", None) otherwise. The note names the period and a band that looks for it. (At that band
     rsl learned generated lifts every 7, 7.5 and 8 s in 45 s within 1 %, but for one of the two
     takes of 7.5 s, which it refused.)"""
+    e = slower_estimate(t, x, band)
+    if e is None:
+        return "", None
     lo, hi = (float(b) for b in band)
-    try:
-        e = _metrics.estimate_period(t, x, band=(lo / 2, lo))
-    except LearningError:
-        return "", None
-    if not (e.found and e.strength >= SLOWER_HINT["strength"] and e.share >= SLOWER_HINT["share"]
-            and e.cycles >= SLOWER_HINT["cycles"]):
-        return "", None
     wider = f"{lo / 2:g}, {hi:g}"
     return (f"the motion repeats at {e.period:.3g} s ({100 * e.strength:.0f} % alike one period later, "
             f"{e.cycles:.1f} periods), slower than the band's longest period {1 / lo:.3g} s: "

@@ -1396,14 +1396,11 @@ def write_failure_report(directory, *, demonstration, reason: str, band=DEFAULT_
     held = held_joints(demonstration)
     estimate = period_estimate(demonstration, band)
     # A motion that repeats slower than the band (the learner's message names it): the figure
-    # shows the autocorrelation down to half the band's low end, with that repetition.
-    from .learning import slower_than_the_band
+    # shows that estimate, whose autocorrelation runs down to half the band's low end.
+    from .learning import slower_estimate
 
-    slower = None
-    if demonstration.n_frames >= 2:
-        _, slower = slower_than_the_band(demonstration.time, np.asarray(demonstration.angles, float), band)
-    wide = period_estimate(demonstration, (band[0] / 2, band[1])) if slower is not None else None
-    shown = wide if wide is not None and wide.found else estimate
+    slower = slower_estimate(demonstration.time, np.asarray(demonstration.angles, float), band)
+    shown = estimate if slower is None else slower
     figures = {"period": plot_period(shown, d / "fig_period.png", list(demonstration.joint_names), band=band,
                                      held=held, reason=reason)}
     moving = len(held) < len(demonstration.joint_names)
@@ -1413,14 +1410,15 @@ def write_failure_report(directory, *, demonstration, reason: str, band=DEFAULT_
     rows[:0] = [("learning", "method", method, method)] if method else []
     rows.insert(1 if method else 0, ("learning", "band of the fundamental", f"{band[0]:g} to {band[1]:g} Hz",
                                      list(band)))
-    if shown is wide:
+    if slower is not None:
         rows.append(("period estimate", "slower than the band",
-                     f"{wide.period:.3f} s ({100 * wide.strength:.0f} % alike one period later, {wide.cycles:.1f} "
-                     f"periods); the band's longest period is {1 / band[0]:.3g} s", float(wide.period)))
+                     f"{slower.period:.3f} s ({100 * slower.strength:.0f} % alike one period later, "
+                     f"{slower.cycles:.1f} periods); the band's longest period is {1 / band[0]:.3g} s",
+                     float(slower.period)))
     caption = _period_caption(shown) + (
         f" The curve runs below the band, to lags of {1 / (band[0] / 2):.3g} s, because the motion repeats slower than "
         f"the band's longest period ({1 / band[0]:.3g} s, the grey beyond it): the estimate drawn is the one there, "
-        f"at {wide.period:.3f} s." if shown is wide else "")
+        f"at {slower.period:.3f} s." if slower is not None else "")
     notes = failure_observations(demonstration, estimate, band)
     sections = [
         "<div class='failure'><strong>Learning failed: nothing was learned and no pattern was written.</strong>"

@@ -111,6 +111,12 @@ def _parameters(r: _Reader, start: int) -> dict:
     return {f"{groups.get(g, str(g))}:{n}": (k, d, v) for g, n, k, d, v in raw_params}
 
 
+def _strings(params, key) -> list[str]:
+    """The strings of a character parameter ([] when it is missing or not characters)."""
+    kind, _, v = params.get(key, (None, None, []))
+    return list(v) if kind == -1 else []
+
+
 def _number(params, key):
     if key not in params:
         return None
@@ -152,15 +158,10 @@ def parse_c3d(raw: bytes, path=None, *, joint_map=None, frame_rate=None, units=N
     used = _number(params, "POINT:USED")
     if used is not None:
         points_used = int(used) % 65536
-    labels = []
-    for key in ["POINT:LABELS"] + [f"POINT:LABELS{i}" for i in range(2, 100)]:
-        if key not in params:
-            if key != "POINT:LABELS":
-                break
-            continue
-        kind, _, v = params[key]
-        if kind == -1:
-            labels.extend(v)
+    labels, more = _strings(params, "POINT:LABELS"), 2  # past 255 markers: LABELS2, LABELS3, ...
+    while f"POINT:LABELS{more}" in params:
+        labels += _strings(params, f"POINT:LABELS{more}")
+        more += 1
     if points_used < 1:
         raise DemonstrationError("the file holds no markers (POINT:USED is 0)", path=path)
     labels = labels[:points_used]
@@ -191,9 +192,8 @@ def parse_c3d(raw: bytes, path=None, *, joint_map=None, frame_rate=None, units=N
         frames = max(frames, declared)  # the header's 16-bit frame numbers stop at 65535
     if frames < MIN_FRAMES:
         raise DemonstrationError(f"too few frames ({max(frames, 0)}); need at least {MIN_FRAMES}", path=path)
-    unit = units or (_units(params["POINT:UNITS"][2][0], path, None)
-                     if "POINT:UNITS" in params and params["POINT:UNITS"][0] == -1 and params["POINT:UNITS"][2]
-                     and params["POINT:UNITS"][2][0] else "mm")
+    written = next(iter(_strings(params, "POINT:UNITS")), "")
+    unit = units or (_units(written, path, None) if written else "mm")
 
     size = 4 if as_float else 2
     per_frame = 4 * points_used + analog_per_frame

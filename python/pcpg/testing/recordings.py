@@ -291,12 +291,9 @@ def write_c3d(path, rate, M, *, processor="intel", scale=-0.1, unit="mm", lost=N
     k = _UNIT[unit]
     rows = []
     for i in range(n):
-        for m_i, m in enumerate(M):
-            gone = i in lost.get(m, ())
-            xyz = M[m][i] * k
-            if scale > 0:
-                xyz = np.round(xyz / scale)
-            rows.append([0.0, 0.0, 0.0, -1.0] if gone else [*xyz, 0.0 if scale < 0 else 0])
+        for m in M:
+            xyz = M[m][i] * k if scale < 0 else np.round(M[m][i] * k / scale)
+            rows.append([0.0, 0.0, 0.0, -1.0] if i in lost.get(m, ()) else [*xyz, 0.0])
         rows.append([0.5] * analog)
     flat = [v for row in rows for v in row]
     data = f32(flat) if scale < 0 else i16(np.round(flat).astype(int))
