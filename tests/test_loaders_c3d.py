@@ -41,13 +41,17 @@ def test_c3d_markers_are_read_on_every_processor_and_storage(tmp_path, processor
 
 
 def test_c3d_lost_markers_are_gaps_that_are_filled(tmp_path):
-    """A negative residual marks a marker the cameras lost: not tracked there, filled by the
-    cleaning."""
+    """A negative residual marks a marker the cameras lost (its coordinates say nothing), as does
+    0 0 0 in older files: not tracked there, filled by the cleaning."""
     t, left, right, P = body(240, 120.0)
     f = tmp_path / "gaps.c3d"
-    write_c3d(f, 120.0, _plug_in_gait(P, len(t)), lost={"LELB": range(50, 60)})
+    M = _plug_in_gait(P, len(t))
+    M["RSHO"] = M["RSHO"].copy()
+    M["RSHO"][120:125] = 0.0
+    write_c3d(f, 120.0, M, lost={"LELB": range(50, 60)})
     rec = load_points(f)
     assert np.all(rec.confidence["LElbow"][50:60] == 0) and rec.confidence["LElbow"][:50].min() == 1
+    assert np.all(rec.confidence["RShoulder"][120:125] == 0) and rec.confidence["RShoulder"][:120].min() == 1
     d = load_demonstration(f, **raw())
     assert d.cleaning["filled"]["LElbow"] == 10
     assert_close_deg(d, "L", left, 1.5)

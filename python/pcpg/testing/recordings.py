@@ -238,8 +238,9 @@ def write_c3d(path, rate, M, *, processor="intel", scale=-0.1, unit="mm", lost=N
     system writes it: the header block, one parameter block (groups POINT and ANALOG) and the
     frames. ``processor``: "intel", "dec" (VAX floats) or "mips" (big-endian); ``scale`` < 0 stores
     floats, > 0 16-bit integers of that many units; ``lost`` maps a marker to the frames it is lost
-    in (residual -1); ``analog`` channels of one sample per frame follow the markers; ``labels``
-    replaces the names written (``M``'s keys by default)."""
+    in (residual -1, its coordinates left as they were, so that the residual alone marks it);
+    ``analog`` channels of one sample per frame follow the markers; ``labels`` replaces the names
+    written (``M``'s keys by default)."""
     names = list(M) if labels is None else list(labels)
     n = len(next(iter(M.values())))
     code = {"intel": 84, "dec": 85, "mips": 86}[processor]
@@ -293,7 +294,7 @@ def write_c3d(path, rate, M, *, processor="intel", scale=-0.1, unit="mm", lost=N
     for i in range(n):
         for m in M:
             xyz = M[m][i] * k if scale < 0 else np.round(M[m][i] * k / scale)
-            rows.append([0.0, 0.0, 0.0, -1.0] if i in lost.get(m, ()) else [*xyz, 0.0])
+            rows.append([*xyz, -1.0 if i in lost.get(m, ()) else 0.0])  # lost: the residual alone says so
         rows.append([0.5] * analog)
     flat = [v for row in rows for v in row]
     data = f32(flat) if scale < 0 else i16(np.round(flat).astype(int))
