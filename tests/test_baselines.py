@@ -57,6 +57,16 @@ def test_afs_and_rsl_agree_on_the_fundamental(learned):
     assert abs(a / r - 1) < 0.005
 
 
+def test_afs_starts_at_1_hz_unless_the_band_excludes_it(learned):
+    """The AFS baseline starts at 1 Hz (the tempo of a wave or a step), not at the default band's
+    geometric middle (0.87 Hz since the band reaches 0.15 Hz); a band without 1 Hz starts at its
+    middle."""
+    assert learned["afs"].options["initial_frequency"] == pytest.approx(2 * np.pi)
+    t, x = _three_harmonics()
+    fast = pcpg.learn(t, x, method="afs", options={"band": (1.2, 4.8), "learn_time": 20.0})
+    assert fast.options["initial_frequency"] == pytest.approx(2 * np.pi * 2.4)
+
+
 def test_afs_history_converges_and_is_bounded(learned):
     h = learned["afs"].history
     assert h.frequency.shape == (h.time.size, 1)
