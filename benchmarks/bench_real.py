@@ -14,8 +14,9 @@ kept, and the wall time; then counts per class of recording and the targets:
 - rsl's count is at least fourier's and afs's.
 
 A refusal's reason is true when it says "too short" of a recording that holds fewer than two
-reference periods, or "no periodic component" of one whose reference repeats weakly
-(acf_peak < 0.45) or holds fewer than two periods.
+reference periods, "no periodic component" of one whose reference repeats weakly
+(acf_peak < 0.45) or holds fewer than two periods, or "the hands repeat too weakly" of one whose
+reference, the same kind of measure of the hands, repeats weakly (acf_peak < 0.45).
 
 Usage: python benchmarks/bench_real.py [--shared ../shared] [--methods rsl,pool,afs,fourier]
 Writes benchmarks/results/bench_real.json and bench_real.md (the README table rows).
@@ -49,6 +50,8 @@ def reason_is_true(reason: str, ref: dict) -> bool:
     """Whether a refusal's reason agrees with the reference measurement."""
     if "at least two are needed" in reason or "too short" in reason:
         return ref["periods_in_clip"] < TRUST_PERIODS
+    if "the hands repeat too weakly" in reason:  # the reference's own measure: the hands' autocorrelation
+        return ref["acf_peak"] < TRUST_ACF
     if "no periodic component" in reason:
         return ref["acf_peak"] < TRUST_ACF or ref["periods_in_clip"] < TRUST_PERIODS
     return False

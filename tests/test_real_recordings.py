@@ -36,16 +36,14 @@ def test_every_recording_without_a_usable_rhythm_is_refused_with_a_true_reason(e
     false_reasons = [(r["recording"], r["methods"]["rsl"]["reason"]) for r in unusable
                      if not r["methods"]["rsl"]["learned"] and not r["methods"]["rsl"]["reason_true"]]
     assert not false_reasons, false_reasons
-    # A recording the reference does not trust may still be learned at the period the reference
-    # itself measured: a11_s08_e01 (acf 0.41, under the 0.45 trusted) holds three waves of both
-    # hands between a raise and a lowering; trimmed to them, rsl learns 1.02 s against the
-    # reference's 1.055 s. A rhythm learned away from the reference's period is a false rhythm.
-    invented = [(r["recording"], r["methods"]["rsl"]["period"], r["reference_period"]) for r in unusable
-                if r["methods"]["rsl"]["learned"] and not r["methods"]["rsl"]["within"]]
-    assert not invented, invented
+    # Measured: 12 of 12. The last one refused: a11_s08_e01, three waves of both hands between a
+    # raise and a lowering, which the joint angles' estimate takes for a rhythm (52 % alike one
+    # period later) but whose hands repeat with 42 % of their motion over the whole take (the
+    # reference: 0.41, under its 0.45), so the hand rule (min_hand_repeat) refuses it.
     rsl = summary["methods"]["rsl"]
-    assert rsl["learned_unusable"] == rsl["learned_unusable_at_reference"] <= 1, rsl
-    assert rsl["refused_truly"] >= len(unusable) - 1
+    assert rsl["learned_unusable"] == 0, [(r["recording"], r["methods"]["rsl"].get("period")) for r in unusable
+                                          if r["methods"]["rsl"]["learned"]]
+    assert rsl["refused_truly"] == len(unusable)
 
 
 def test_rsl_learns_the_trustworthy_recordings_at_their_period(evaluation):

@@ -50,6 +50,7 @@ __all__ = [
     "longest_run",
     "lowpass",
     "detect_rhythmic_segment",
+    "repetition_peaks",
 ]
 
 
@@ -100,6 +101,12 @@ class CleaningReport:
         (start, end) time (s, in the file's time axis) of the kept part.
     rhythm : dict
         Result of the rhythmic-segment detection (period, trimmed seconds at each end, reason).
+    hands : dict
+        How the hands' paths relative to the shoulders repeat over the whole cleaned recording,
+        before the trimming (point recordings only; empty for angle tables or without cleaning):
+        ``duration_s`` and ``peaks``, for each coordinate (``"RHand x"``...) the peaks of its
+        standard autocorrelation as ``[lag_s, value]`` (:func:`repetition_peaks`). The learner
+        judges the demonstration by them (:func:`pcpg.learning.hand_repetition`).
     notes : list of str
     """
 
@@ -121,6 +128,7 @@ class CleaningReport:
     retarget_error: dict = field(default_factory=dict)
     segment: tuple = (0.0, 0.0)
     rhythm: dict = field(default_factory=dict)
+    hands: dict = field(default_factory=dict)
     notes: list = field(default_factory=list)
 
     @property
@@ -356,6 +364,36 @@ def lowpass(values: np.ndarray, rate: float, cutoff: float | None, order: int = 
     if not np.all(np.isfinite(out)):
         raise DemonstrationError(f"low-pass at {cutoff:g} Hz at {rate:.6g} Hz gave non-finite values")
     return out, float(cutoff)
+
+
+def repetition_peaks(values: np.ndarray, rate: float, max_lag_fraction: float = 0.75) -> list[list]:
+    """The peaks of the standard (biased) autocorrelation of ``values`` (T,) sampled at ``rate``
+    (Hz): ``[[lag_s, r], ...]`` for every positive local maximum at lags of one sample to
+    ``max_lag_fraction`` of the recording, refined by a parabola.
+
+    r(L) = sum_t x(t) x(t + L) / sum_t x(t)^2 over the mean-removed samples: the share of the
+    recording's motion that recurs L later, counted over the whole recording. Unlike the
+    normalised autocorrelation the learner's period estimate uses, it counts what does not
+    repeat (a raise, a lowering, motion of another kind) and how much of the recording one lag
+    leaves: a perfect repetition of n periods reads 1 - 1/n at its period. Empty for a constant
+    signal or fewer than 4 samples."""
+    x = np.asarray(values, dtype=float)
+    x = x - x.mean()
+    n = x.size
+    energy = float(np.dot(x, x))
+    if n < 4 or not energy > 1e-24 * max(1.0, float(np.max(np.abs(values))) ** 2) * n:
+        return []
+    spectrum = np.fft.rfft(x, 2 * n)
+    r = np.fft.irfft(spectrum * np.conj(spectrum), 2 * n)[:n] / energy
+    last = min(n - 2, int(max_lag_fraction * n))
+    peaks = []
+    for lag in range(1, last + 1):
+        a, b, c = r[lag - 1], r[lag], r[lag + 1]
+        if b > a and b >= c and b > 0:
+            curve = a - 2 * b + c
+            shift = 0.5 * (a - c) / curve if curve < 0 else 0.0
+            peaks.append([float((lag + shift) / rate), float(b - 0.25 * (a - c) * shift)])
+    return peaks
 
 
 def _moving_mean(x: np.ndarray, n: int) -> np.ndarray:

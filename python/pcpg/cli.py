@@ -586,7 +586,9 @@ def cmd_learn(args, console: Console) -> int:
     except LearningError as exc:
         hint = ""
         slower = getattr(exc, "slower_period", None) is not None  # the refusal names the band to use
-        if args.method == "rsl" and not slower and (isinstance(exc, NoRhythmError) or "periods" in str(exc)):
+        if getattr(exc, "hand_repeat", None) is not None:
+            hint = " (on the command line: --min-hand-repeat 0)"
+        elif args.method == "rsl" and not slower and (isinstance(exc, NoRhythmError) or "periods" in str(exc)):
             hint = " (a short or irregular recording may still be learned with --method afs or --method fourier)"
         if report_dir is not None:  # the report explains the demonstration and why it was not learned
             _failure_report(report_dir, demo, f"{exc}{hint}", args, console)

@@ -61,9 +61,12 @@ class NoRhythmError(LearningError):
 
     ``slower_period``: the period (s) at which the recording repeats clearly below the band, when
     the refusal names one (:func:`pcpg.learning.slower_than_the_band`), else None.
+    ``hand_repeat``: the hands' repetition when they repeat too weakly (``min_hand_repeat``).
     """
 
     slower_period: float | None = None
+    #: The hands' repetition (:func:`pcpg.learning.hand_repetition`) when it was too weak, else None.
+    hand_repeat: dict | None = None
 
 
 class PatternError(PcpgError, ValueError):

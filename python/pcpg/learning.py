@@ -41,7 +41,7 @@ from .options import (AUTO_RK4_ABOVE, DEFAULT_BAND_HZ, INTEGRATORS, OPTIONS, Poo
                       resolve_integrator, resolve_options)
 from .pattern import Pattern
 
-__all__ = ["learn", "spread_frequencies", "slower_estimate", "slower_than_the_band"]
+__all__ = ["learn", "spread_frequencies", "slower_estimate", "slower_than_the_band", "hand_repetition"]
 
 
 def _as_signal(time, signals, names):
@@ -203,6 +203,15 @@ def learn(
                 slower.slower_period = period
                 raise slower from None
             raise
+        if isinstance(data, Demonstration) and opts.min_hand_repeat > 0:
+            hands = hand_repetition(data.cleaning, result[0].period)
+            if hands is not None:
+                record["hand_repeat"] = hands
+                if hands["repeat"] < opts.min_hand_repeat:
+                    weak = NoRhythmError(_weak_hands(hands, result[0].period, opts.min_hand_repeat,
+                                                     data.cleaning.get("segment")))
+                    weak.hand_repeat = hands
+                    raise weak
     else:
         ref = _reference(opts.reference_channel, x, names)
         record["reference_channel"] = names[ref]
@@ -248,6 +257,53 @@ def slower_than_the_band(t, x, band) -> tuple[str, float | None]:
     return (f"the motion repeats at {e.period:.3g} s ({100 * e.strength:.0f} % alike one period later, "
             f"{e.cycles:.1f} periods), slower than the band's longest period {1 / lo:.3g} s: "
             f"band=({wider}) (--band {wider.replace(' ', '')}) looks for it there"), float(e.period)
+
+
+#: How far (relative) from the learned period a hand coordinate's repetition counts as being at it.
+HAND_PERIOD_TOLERANCE = 0.15
+
+
+def hand_repetition(cleaning: dict, period: float) -> dict | None:
+    """How well the hands of a point recording repeat at ``period`` (s), from the loader's
+    ``cleaning["hands"]`` (:attr:`pcpg.cleaning.CleaningReport.hands`): the highest peak of the
+    standard autocorrelation of any hand or wrist coordinate relative to its shoulder, over the
+    whole cleaned recording, within HAND_PERIOD_TOLERANCE of ``period``.
+
+    Returns ``{"repeat", "coordinate", "lag", "duration_s"}`` (``repeat`` 0 and ``coordinate``
+    None when no coordinate peaks near the period), or None when the demonstration holds no such
+    figures (an angle table, a recording loaded without cleaning).
+
+    A person who demonstrates a rhythm moves the hands in it; the joint angles follow from the
+    hands through the retargeting, where an ill-conditioned joint can repeat better or worse than
+    the motion did. The measure counts the whole recording, the raise into the rhythm and the
+    lowering out of it included, and how much of it one period leaves: a perfect repetition of n
+    periods reads 1 - 1/n, three waves that repeat 80 % alike between a raise and a lowering
+    about 0.4."""
+    hands = (cleaning or {}).get("hands") or {}
+    peaks = hands.get("peaks") or {}
+    if not peaks or not period > 0:
+        return None
+    best = {"repeat": 0.0, "coordinate": None, "lag": None, "duration_s": float(hands.get("duration_s", 0.0))}
+    for name, found in peaks.items():
+        for lag, value in found:
+            if abs(lag / period - 1) <= HAND_PERIOD_TOLERANCE and value > best["repeat"]:
+                best.update(repeat=float(value), coordinate=name, lag=float(lag))
+    return best
+
+
+def _weak_hands(hands: dict, period: float, threshold: float, segment=None) -> str:
+    where = f"over the whole recording ({hands['duration_s']:.3g} s)"
+    if hands["coordinate"] is None:
+        found = f"no hand or wrist path relative to its shoulder repeats near the period ({period:.3g} s) {where}"
+    else:
+        found = (f"{where} the best hand path relative to its shoulder, {hands['coordinate']}, recurs one period "
+                 f"({hands['lag']:.3g} s) later with {100 * hands['repeat']:.0f} % of its motion")
+    kept = ""
+    if segment is not None and len(segment) == 2:
+        kept = f" of the kept segment ({float(segment[0]):.2f}-{float(segment[1]):.2f} s)"
+    return (f"the hands repeat too weakly to be a rhythm: {found}, under the {100 * threshold:.0f} % a usable "
+            f"rhythm needs (min_hand_repeat={threshold:g}). The joint angles{kept} repeat at {period:.3g} s: "
+            f"min_hand_repeat=0 learns them at that period")
 
 
 def _reference(channel, x, names) -> int:

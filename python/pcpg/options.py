@@ -33,7 +33,7 @@ from . import _core
 from .errors import LearningError
 
 __all__ = ["Gains", "RslOptions", "PoolOptions", "AfsOptions", "FourierOptions", "OPTIONS", "resolve_options",
-           "DEFAULT_BAND_HZ", "LIMITS", "INTEGRATORS"]
+           "DEFAULT_BAND_HZ", "LIMITS", "INTEGRATORS", "MIN_HAND_REPEAT"]
 
 _RSL = _core.RslOptions()
 _AFS = _core.AfsOptions()
@@ -41,6 +41,13 @@ _GAINS = _core.LearningGains()
 
 #: Plausible band of the fundamental of human arm rhythms (Hz): the core's RSL default.
 DEFAULT_BAND_HZ = (round(_RSL.band_low / (2 * math.pi), 12), round(_RSL.band_high / (2 * math.pi), 12))
+#: A point recording's hands must repeat at least this well (:func:`pcpg.learning.hand_repetition`)
+#: for rsl and the Fourier fit to learn it: the line the shared reference data draw, with the same
+#: measure, between a take to learn and one without a usable rhythm.
+MIN_HAND_REPEAT = 0.45
+_HAND_HELP = ("a point recording's hands must repeat at least this well at the learned period, over the whole "
+              "cleaned recording: the standard autocorrelation of the best hand (or wrist) coordinate relative "
+              "to its shoulder, which counts the motion that does not repeat; 0 to 1, 0: not checked")
 #: Integrators by name.
 INTEGRATORS = {"euler": _core.Integrator.EULER, "rk4": _core.Integrator.RK4}
 _INTEGRATOR_NAMES = {v: k for k, v in INTEGRATORS.items()}
@@ -207,10 +214,13 @@ class RslOptions(_Oscillators):
     seed: int = _option(_RSL.seed, "start phases of the round-0 oscillators (0 to 2^32 - 1); learning is "
                                    "deterministic for a seed", "int", "N")
     gains: Gains = _option(Gains(), "learning gains (a Gains or a dict of gamma, mu, epsilon, eta, tau)")
+    min_hand_repeat: float = _option(MIN_HAND_REPEAT, _HAND_HELP, "float", "X")
 
     def _check(self):
         super()._check()
         _set(self, "gains", Gains.coerce(self.gains))
+        _number("min_hand_repeat", self.min_hand_repeat, 0.0, 1.0)
+        _set(self, "min_hand_repeat", float(self.min_hand_repeat))
         for name in ("initial_oscillators", "max_oscillators"):
             _number(name, getattr(self, name), *LIMITS["oscillators"], integer=True)
         if self.max_oscillators < self.initial_oscillators:
@@ -306,8 +316,11 @@ class FourierOptions(_Options):
     harmonics: int = _option(10, "harmonics of the series (afs) or of the fit (fourier)", "int", "N")
     min_periodicity: float = _option(
         _RSL.min_periodicity, "an estimated period must repeat at least this well (0 to 1)", "float", "X")
+    min_hand_repeat: float = _option(MIN_HAND_REPEAT, _HAND_HELP, "float", "X")
 
     def _check(self):
+        _number("min_hand_repeat", self.min_hand_repeat, 0.0, 1.0)
+        _set(self, "min_hand_repeat", float(self.min_hand_repeat))
         _number("harmonics", self.harmonics, 1, 1000, integer=True)
         _set(self, "harmonics", int(self.harmonics))
         if self.period is not None:

@@ -25,7 +25,7 @@ import numpy as np
 
 from .. import nao
 from ..cleaning import (MAX_RATE, MIN_RATE, CleaningReport, bridge_from_partner, detect_rhythmic_segment, fill_gaps,
-                        longest_run, lowpass, uniform_grid)
+                        longest_run, lowpass, repetition_peaks, uniform_grid)
 from ..demonstration import Demonstration
 from ..errors import DemonstrationError
 from ..retarget import clip_to_limits, labels_mirrored, mirror_angles, retarget_arms, _swap_sides
@@ -359,6 +359,21 @@ def _trim(time, angles, names, rate, report, trim):
     return start, stop
 
 
+def _hand_repetition(time, pts, sides, rate) -> dict:
+    """The peaks of each hand coordinate's autocorrelation relative to its shoulder over the whole
+    cleaned recording (CleaningReport.hands): the hand (the wrist when the hand is not tracked) of
+    each side of the person that the robot's arms follow."""
+    peaks = {}
+    for s in sides:
+        for hand in (s + "Hand", s + "Wrist"):
+            if hand not in pts:
+                continue
+            path = pts[hand] - pts[s + "Shoulder"]
+            for k, axis in enumerate("xyz"):
+                peaks[f"{hand} {axis}"] = repetition_peaks(path[:, k], rate)
+    return {"duration_s": float(time[-1] - time[0]), "peaks": peaks}
+
+
 def points_to_demonstration(
     rec: PointRecording,
     *,
@@ -483,6 +498,7 @@ def points_to_demonstration(
     angles = res.angles
     start, stop = (0, time.size)
     if clean:
+        report.hands = _hand_repetition(time, pts, human, rate)
         start, stop = _trim(time, angles, res.joint_names, rate, report, trim)
     else:
         report.rhythm = {"reason": "not cleaned"}
