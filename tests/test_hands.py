@@ -170,3 +170,25 @@ def test_the_command_line_names_its_flag_and_writes_the_report_with_the_figure(t
     assert summary["failed"] is True and summary["period estimate: hands repeat"] < MIN_HAND_REPEAT
     assert cli.main(["learn", str(tmp_path / "small.txt"), "-o", str(out), "--min-hand-repeat", "0", "--quiet"]) == 0
     assert out.exists()
+
+
+@pytest.mark.parametrize("mirror", [False, True])
+def test_selecting_an_arm_keeps_the_hand_it_follows(tmp_path, mirror):
+    from pcpg.testing.recordings import body_points, write_kinect
+
+    t = np.arange(120) / 30.0
+    s = np.sin(2 * np.pi * t)
+    still = np.column_stack([0.3 + 0 * s, 0.9 + 0 * s, -0.6 + 0 * s, -0.9 + 0 * s])
+    waving = still + np.column_stack([0 * s, 0.2 * s, 0 * s, 0.45 * s])
+    P = body_points(waving, still * [1, -1, -1, -1], up_axis="+y")  # one hand waves, the other is still
+    write_kinect(tmp_path / "one.txt", t, {k: v + [0.1, 0.9, 2.4] for k, v in P.items()})
+    demo = pcpg.load_demonstration(tmp_path / "one.txt", trim=False, mirror=mirror)
+    person = hand_repetition(demo.cleaning, 1.0)["coordinate"][0]  # the person's side that waves
+    robot = person if not mirror else {"L": "R", "R": "L"}[person]  # the robot's arm that follows it
+    arm = {"L": "left", "R": "right"}
+    follows = demo.select(arm[robot]).cleaning["hands"]["peaks"]
+    assert follows and all(k[0] == person for k in follows)
+    assert hand_repetition(demo.select(arm[robot]).cleaning, 1.0)["repeat"] > 0.7
+    other = demo.select(arm[{"L": "R", "R": "L"}[robot]])
+    assert other.cleaning["hands"]["peaks"] and all(k[0] != person for k in other.cleaning["hands"]["peaks"])
+    assert hand_repetition(other.cleaning, 1.0)["repeat"] < 0.45  # the still hand does not repeat

@@ -115,7 +115,8 @@ class Demonstration:
         """Return a Demonstration with only ``joints``, in that order.
 
         ``joints`` is a list of NAO joint names or one of ``"left"``, ``"right"``, ``"both"``
-        (the joints of that arm present in this demonstration).
+        (the joints of that arm present in this demonstration). The hands' figures of the cleaning
+        (``cleaning["hands"]``) keep the hands that the kept arms follow.
         """
         if isinstance(joints, str):
             if joints in _ARM_ALIASES:
@@ -128,7 +129,14 @@ class Demonstration:
         if missing or not wanted:
             raise KeyError(f"joints {missing or wanted} not in this demonstration ({', '.join(self.joint_names)})")
         idx = [self.joint_names.index(n) for n in wanted]
-        return Demonstration(self.time.copy(), self.angles[:, idx].copy(), tuple(wanted), dict(self.source), dict(self.cleaning))
+        cleaning = dict(self.cleaning)
+        hands = cleaning.get("hands")
+        if isinstance(hands, Mapping) and hands.get("peaks"):  # the hands the kept arms follow
+            sides = {n[0] for n in wanted}
+            if self.source.get("mirror"):
+                sides = {"R" if s == "L" else "L" for s in sides}
+            cleaning["hands"] = {**hands, "peaks": {k: v for k, v in hands["peaks"].items() if k[:1] in sides}}
+        return Demonstration(self.time.copy(), self.angles[:, idx].copy(), tuple(wanted), dict(self.source), cleaning)
 
     def save_csv(self, path: str | os.PathLike) -> None:
         """Write ``time,<joint>,...`` with angles in rad; :func:`pcpg.load_demonstration` reads it back.
