@@ -3,6 +3,8 @@ shoulders, repeat at the learned period over the whole recording (``min_hand_rep
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 
@@ -170,6 +172,11 @@ def test_the_command_line_names_its_flag_and_writes_the_report_with_the_figure(t
     assert summary["failed"] is True and summary["period estimate: hands repeat"] < MIN_HAND_REPEAT
     assert cli.main(["learn", str(tmp_path / "small.txt"), "-o", str(out), "--min-hand-repeat", "0", "--quiet"]) == 0
     assert out.exists()
+    _framed_waves(tmp_path / "large.txt", 0.45)
+    assert cli.main(["learn", str(tmp_path / "large.txt"), "-o", str(tmp_path / "large.json")]) == 0
+    line = next(x for x in capsys.readouterr().out.splitlines() if x.startswith("hands: "))
+    assert re.match(r"hands: 5\d % of the motion of [LR](Hand|Wrist) [xyz] \(relative to the shoulder\) recurs one "
+                    r"period later over the whole recording; at least 45 % is asked", line), line
 
 
 @pytest.mark.parametrize("mirror", [False, True])
