@@ -379,3 +379,22 @@ def test_the_cli_names_the_recording_once(tmp_path):
     r = run("learn", rec, "-o", tmp_path / "p.json")
     error = next(ln for ln in r.stderr.splitlines() if ln.startswith("pcpg learn: error: "))
     assert r.returncode == 1 and error.count(str(rec)) == 1, error
+
+
+def test_format_takes_the_names_and_the_aliases_that_format_takes(tmp_path, capsys):
+    """--format accepts what load_demonstration(format=) accepts: the formats and their aliases
+    (``csv``: detect), in any case; another name is refused with both lists."""
+    from pcpg import cli
+    from pcpg.loaders import FORMAT_ALIASES, FORMATS
+    from pcpg.testing.recordings import write_angles
+
+    t = np.arange(240) / 30.0
+    table = tmp_path / "a.csv"
+    write_angles(table, t, np.column_stack([0.4 * np.sin(2 * np.pi * t)]), ["LShoulderPitch"])
+    for name in ("angles", "CSV"):
+        assert cli.main(["learn", str(table), "--format", name, "-o", str(tmp_path / "a.json"), "--quiet"]) == 0, name
+    with pytest.raises(SystemExit) as info:
+        cli.main(["learn", str(table), "--format", "xls", "-o", str(tmp_path / "a.json")])
+    assert info.value.code == 2
+    err = capsys.readouterr().err
+    assert "unknown format 'xls'" in err and all(n in err for n in (*FORMATS, *FORMAT_ALIASES))

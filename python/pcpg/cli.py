@@ -271,6 +271,16 @@ def _band(text: str) -> tuple[float, float]:
     return lo, hi
 
 
+def _format_arg(text: str) -> str:
+    """A --format name: one of the formats or an alias (resolved by the loader, like format=)."""
+    from .loaders import FORMAT_ALIASES, FORMATS
+
+    if text.lower() not in FORMATS and text.lower() not in FORMAT_ALIASES:
+        raise argparse.ArgumentTypeError(f"unknown format {text!r}; known: {', '.join(FORMATS)} "
+                                         f"(aliases: {', '.join(FORMAT_ALIASES)})")
+    return text.lower()
+
+
 def _joint_list(text: str) -> list[str]:
     names = [n.strip() for n in text.split(",") if n.strip()]
     if not names:
@@ -1079,14 +1089,16 @@ def build_parser() -> argparse.ArgumentParser:
         p.set_defaults(func=func)
         return p
 
-    from .loaders import FORMATS
+    from .loaders import FORMAT_ALIASES, FORMATS
 
     p = add("learn", "learn a pattern from a recording",
             "Load a recording, retarget it onto NAO's arms, learn its rhythm and write a pattern file.\n"
             f"Formats: {', '.join(FORMATS)} (detected when --format is not given; see docs/formats.md).",
             cmd_learn)
     p.add_argument("recording", metavar="RECORDING", help="the recording file")
-    p.add_argument("--format", choices=FORMATS, help="recording format (default: detected)")
+    p.add_argument("--format", type=_format_arg, metavar="FORMAT",
+                   help=f"recording format: {', '.join(FORMATS)} (or an alias: {', '.join(FORMAT_ALIASES)}); "
+                        "default: detected")
     p.add_argument("--arms", choices=("left", "right", "both"), default="both", help="NAO arms to learn (default: both)")
     p.add_argument("--mirror", action="store_true", help="the robot mirrors the person (its left follows their right)")
     p.add_argument("--joints", type=_joint_list, metavar="J,...",
@@ -1188,7 +1200,7 @@ def add_batch_parser(subparsers, parents: Iterable[argparse.ArgumentParser] = ()
     The parser's ``func`` default takes ``(args, console=None)`` and calls :func:`run_batch`.
     """
     from .batch import DEFAULT_TIMEOUT, MAX_TIMEOUT, RECORDING_SUFFIXES
-    from .loaders import FORMATS
+    from .loaders import FORMAT_ALIASES, FORMATS
 
     p = subparsers.add_parser(
         "learn-batch", parents=list(parents), formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -1207,7 +1219,9 @@ def add_batch_parser(subparsers, parents: Iterable[argparse.ArgumentParser] = ()
     p.add_argument("--pattern", default=None, metavar="GLOB",
                    help=f"which files are recordings, e.g. '**/*.bvh' (default: files ending in "
                         f"{', '.join(RECORDING_SUFFIXES)})")
-    p.add_argument("--format", choices=FORMATS, help="recording format (default: detected per file)")
+    p.add_argument("--format", type=_format_arg, metavar="FORMAT",
+                   help=f"recording format: {', '.join(FORMATS)} (or an alias: {', '.join(FORMAT_ALIASES)}); "
+                        "default: detected per file")
     p.add_argument("--arms", choices=("left", "right", "both"), default="both", help="NAO arms to learn (default: both)")
     p.add_argument("--mirror", action="store_true", help="the robot mirrors the person")
     add_learning_arguments(p)

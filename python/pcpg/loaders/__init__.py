@@ -38,11 +38,13 @@ from .msr import parse_msr3d
 from .names import CANONICAL_POINTS, resolve_names
 from .tables import TIME_NAMES, parse_angles, parse_positions, played_columns
 
-__all__ = ["load_demonstration", "load_points", "detect_format", "points_to_demonstration", "FORMATS", "PointRecording", "resolve_names"]
+__all__ = ["load_demonstration", "load_points", "detect_format", "points_to_demonstration", "FORMATS", "FORMAT_ALIASES",
+           "PointRecording", "resolve_names"]
 
 FORMATS = ("msr3d", "kinect", "positions", "bvh", "trc", "qualisys", "c3d", "angles")
-_ALIASES = {"real3d": "msr3d", "msr": "msr3d", "kinect_v1": "kinect", "kinect-v1": "kinect", "csv": None,
-            "qtm": "qualisys", "tsv": "qualisys"}
+#: Other names ``format=`` and ``--format`` take (None: detect the format).
+FORMAT_ALIASES = {"real3d": "msr3d", "msr": "msr3d", "kinect_v1": "kinect", "kinect-v1": "kinect", "csv": None,
+                  "qtm": "qualisys", "tsv": "qualisys"}
 _COORD = re.compile(r"^.+[._ ][xyzXYZ]$")
 _UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001}
 
@@ -112,7 +114,7 @@ def _format_name(format, path):
     if format is None:
         return None
     f = str(format).lower()
-    f = _ALIASES.get(f, f)
+    f = FORMAT_ALIASES.get(f, f)
     if f is not None and f not in FORMATS:
         raise DemonstrationError(f"unknown format {format!r}; known: {', '.join(FORMATS)}", path=path)
     return f
