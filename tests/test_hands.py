@@ -199,3 +199,41 @@ def test_selecting_an_arm_keeps_the_hand_it_follows(tmp_path, mirror):
     other = demo.select(arm[{"L": "R", "R": "L"}[robot]])
     assert other.cleaning["hands"]["peaks"] and all(k[0] != person for k in other.cleaning["hands"]["peaks"])
     assert hand_repetition(other.cleaning, 1.0)["repeat"] < 0.45  # the still hand does not repeat
+
+
+def _restless(path, seed, window, duration=20.0, rate=30.0):
+    """A generated Kinect take of arms that move without a rhythm: every joint a moving average of
+    ``window`` samples of white noise, 0.5 cm of sensor noise."""
+    from pcpg.testing.recordings import body_points, write_kinect
+
+    t = np.arange(0, duration, 1 / rate)
+    rng = np.random.default_rng(seed)
+
+    def arm():
+        z = np.column_stack([np.convolve(rng.normal(size=t.size + window - 1), np.ones(window) / window, "valid")
+                             for _ in range(4)])
+        return np.array([0.6, 0.6, -0.8, -0.8]) + 0.5 * np.array([0.6, 0.35, 0.6, 0.45]) * z / z.std(axis=0)
+
+    P = body_points(arm(), arm() * [1, -1, -1, -1], up_axis="+y")
+    write_kinect(path, t, {k: v + [0.1, 0.9, 2.4] + rng.normal(0, 0.005, v.shape) for k, v in P.items()})
+    return pcpg.load_demonstration(path)
+
+
+def test_arms_that_move_without_a_rhythm_are_refused_by_the_hands(tmp_path):
+    """Smooth random motion can repeat by chance in the joint angles: of these 20 takes the
+    Fourier fit learns several when the rule is off (measured: 9), none with it (their hands read
+    0.11-0.44 at the period the fit found). rsl, whose own checks are stricter, learned 2 of 60
+    such 20 s takes without the rule and none with it (docs/methods.md)."""
+    learned, refused = 0, 0
+    for seed in range(10):
+        for window in (30, 60):
+            demo = _restless(tmp_path / f"r{seed}_{window}.txt", seed, window)
+            try:
+                pcpg.learn(demo, method="fourier", options={"min_hand_repeat": 0})
+            except pcpg.PcpgError:
+                continue
+            learned += 1
+            with pytest.raises(NoRhythmError, match="the hands repeat too weakly"):
+                pcpg.learn(demo, method="fourier")
+            refused += 1
+    assert learned >= 5 and refused == learned, learned
