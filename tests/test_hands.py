@@ -201,21 +201,10 @@ def test_selecting_an_arm_keeps_the_hand_it_follows(tmp_path, mirror):
     assert hand_repetition(other.cleaning, 1.0)["repeat"] < 0.45  # the still hand does not repeat
 
 
-def _restless(path, seed, window, duration=20.0, rate=30.0):
-    """A generated Kinect take of arms that move without a rhythm: every joint a moving average of
-    ``window`` samples of white noise, 0.5 cm of sensor noise."""
-    from pcpg.testing.recordings import body_points, write_kinect
+def _restless(path, seed, window):
+    from pcpg.testing.recordings import restless_points, write_kinect
 
-    t = np.arange(0, duration, 1 / rate)
-    rng = np.random.default_rng(seed)
-
-    def arm():
-        z = np.column_stack([np.convolve(rng.normal(size=t.size + window - 1), np.ones(window) / window, "valid")
-                             for _ in range(4)])
-        return np.array([0.6, 0.6, -0.8, -0.8]) + 0.5 * np.array([0.6, 0.35, 0.6, 0.45]) * z / z.std(axis=0)
-
-    P = body_points(arm(), arm() * [1, -1, -1, -1], up_axis="+y")
-    write_kinect(path, t, {k: v + [0.1, 0.9, 2.4] + rng.normal(0, 0.005, v.shape) for k, v in P.items()})
+    write_kinect(path, *restless_points(seed, window))
     return pcpg.load_demonstration(path)
 
 

@@ -27,7 +27,7 @@ from .._files import write_bytes, write_text
 
 __all__ = ["UPPER", "FORE", "HAND", "HALF_WIDTH", "KINECT_V1", "MSR_ORDER", "random_arm_angles", "arm_points",
            "body_points", "up_matrix", "kinect_points", "write_kinect", "write_msr", "write_positions",
-           "write_angles", "write_bvh", "write_trc", "write_qualisys_tsv", "write_c3d"]
+           "write_angles", "write_bvh", "write_trc", "write_qualisys_tsv", "write_c3d", "restless_points"]
 
 UPPER, FORE, HAND = 0.30, 0.26, 0.08
 HALF_WIDTH = 0.18
@@ -131,6 +131,23 @@ def kinect_points(P):
     for k in KINECT_V1:
         out[k] = P[m[k]] if k in m else P["LHip" if k.endswith("Left") else "RHip"] + [0.0, -0.4, 0.0] * np.ones((n, 1))
     return out
+
+
+def restless_points(seed, window, duration=20.0, rate=30.0):
+    """Times and canonical points (y up, metres, 2.4 m in front of a camera) of a person whose arms
+    move without a rhythm: every arm angle a moving average of ``window`` samples of white noise,
+    scaled to a few tenths of a radian about a raised pose, and 0.5 cm of sensor noise. Such
+    motion can repeat by chance in the joint angles; it is the negative case of the rhythm checks."""
+    t = np.arange(0, duration, 1 / rate)
+    rng = np.random.default_rng(seed)
+
+    def arm():
+        z = np.column_stack([np.convolve(rng.normal(size=t.size + window - 1), np.ones(window) / window, "valid")
+                             for _ in range(4)])
+        return np.array([0.6, 0.6, -0.8, -0.8]) + 0.5 * np.array([0.6, 0.35, 0.6, 0.45]) * z / z.std(axis=0)
+
+    P = body_points(arm(), arm() * [1, -1, -1, -1], up_axis="+y")
+    return t, {k: v + [0.1, 0.9, 2.4] + rng.normal(0, 0.005, v.shape) for k, v in P.items()}
 
 
 def write_kinect(path, stamps, P, *, sep=" ", untracked=(), w=None, header=False):
