@@ -386,14 +386,13 @@ def repetition_peaks(values: np.ndarray, rate: float, max_lag_fraction: float = 
     spectrum = np.fft.rfft(x, 2 * n)
     r = np.fft.irfft(spectrum * np.conj(spectrum), 2 * n)[:n] / energy
     last = min(n - 2, int(max_lag_fraction * n))
-    peaks = []
-    for lag in range(1, last + 1):
-        a, b, c = r[lag - 1], r[lag], r[lag + 1]
-        if b > a and b >= c and b > 0:
-            curve = a - 2 * b + c
-            shift = 0.5 * (a - c) / curve if curve < 0 else 0.0
-            peaks.append([float((lag + shift) / rate), float(b - 0.25 * (a - c) * shift)])
-    return peaks
+    lag = np.arange(1, last + 1)
+    a, b, c = r[lag - 1], r[lag], r[lag + 1]
+    keep = (b > a) & (b >= c) & (b > 0)
+    lag, a, b, c = lag[keep], a[keep], b[keep], c[keep]
+    curve = a - 2 * b + c
+    shift = np.where(curve < 0, 0.5 * (a - c) / np.where(curve < 0, curve, -1.0), 0.0)
+    return [[float(L), float(v)] for L, v in zip((lag + shift) / rate, b - 0.25 * (a - c) * shift)]
 
 
 def _moving_mean(x: np.ndarray, n: int) -> np.ndarray:
