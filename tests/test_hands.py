@@ -226,3 +226,12 @@ def test_arms_that_move_without_a_rhythm_are_refused_by_the_hands(tmp_path):
                 pcpg.learn(demo, method="fourier")
             refused += 1
     assert learned >= 5 and refused == learned, learned
+
+
+def test_a_rhythm_slower_than_the_lags_kept_is_not_judged_by_the_hands():
+    demo = _demonstration({"RHand x": [[1.0, 0.3]]})
+    demo.cleaning["hands"]["max_lag_s"] = 1.1
+    assert hand_repetition(demo.cleaning, 1.0) is None  # 1.15 s would be needed
+    demo.cleaning["hands"]["max_lag_s"] = 1.2
+    assert hand_repetition(demo.cleaning, 1.0)["repeat"] == pytest.approx(0.3)
+    assert repetition_peaks(np.sin(np.arange(3000) / 30.0 * 2 * np.pi), 30.0, max_lag_s=10.0)[-1][0] <= 10.0

@@ -104,8 +104,9 @@ class CleaningReport:
     hands : dict
         How the hands' paths relative to the shoulders repeat over the whole cleaned recording,
         before the trimming (point recordings only; empty for angle tables or without cleaning):
-        ``duration_s`` and ``peaks``, for each coordinate (``"RHand x"``...) the peaks of its
-        standard autocorrelation as ``[lag_s, value]`` (:func:`repetition_peaks`). The learner
+        ``duration_s``, ``max_lag_s`` and ``peaks``, for each coordinate (``"RHand x"``...) the
+        peaks of its standard autocorrelation as ``[lag_s, value]`` up to ``max_lag_s``
+        (:func:`repetition_peaks`). The learner
         judges the demonstration by them (:func:`pcpg.learning.hand_repetition`).
     notes : list of str
     """
@@ -366,10 +367,11 @@ def lowpass(values: np.ndarray, rate: float, cutoff: float | None, order: int = 
     return out, float(cutoff)
 
 
-def repetition_peaks(values: np.ndarray, rate: float, max_lag_fraction: float = 0.75) -> list[list]:
+def repetition_peaks(values: np.ndarray, rate: float, max_lag_fraction: float = 0.75,
+                     max_lag_s: float = np.inf) -> list[list]:
     """The peaks of the standard (biased) autocorrelation of ``values`` (T,) sampled at ``rate``
     (Hz): ``[[lag_s, r], ...]`` for every positive local maximum at lags of one sample to
-    ``max_lag_fraction`` of the recording, refined by a parabola.
+    ``max_lag_fraction`` of the recording (and at most ``max_lag_s``), refined by a parabola.
 
     r(L) = sum_t x(t) x(t + L) / sum_t x(t)^2 over the mean-removed samples: the share of the
     recording's motion that recurs L later, counted over the whole recording. Unlike the
@@ -385,7 +387,7 @@ def repetition_peaks(values: np.ndarray, rate: float, max_lag_fraction: float = 
         return []
     spectrum = np.fft.rfft(x, 2 * n)
     r = np.fft.irfft(spectrum * np.conj(spectrum), 2 * n)[:n] / energy
-    last = min(n - 2, int(max_lag_fraction * n))
+    last = min(n - 2, int(max_lag_fraction * n), int(min(max_lag_s * rate, n)))
     lag = np.arange(1, last + 1)
     a, b, c = r[lag - 1], r[lag], r[lag + 1]
     keep = (b > a) & (b >= c) & (b > 0)

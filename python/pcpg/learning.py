@@ -271,7 +271,8 @@ def hand_repetition(cleaning: dict, period: float) -> dict | None:
 
     Returns ``{"repeat", "coordinate", "lag", "duration_s"}`` (``repeat`` 0 and ``coordinate``
     None when no coordinate peaks near the period), or None when the demonstration holds no such
-    figures (an angle table, a recording loaded without cleaning).
+    figures (an angle table, a recording loaded without cleaning) or none at lags that long (a
+    period beyond ``cleaning["hands"]["max_lag_s"]``, 60 s at most).
 
     A person who demonstrates a rhythm moves the hands in it; the joint angles follow from the
     hands through the retargeting, where an ill-conditioned joint can repeat better or worse than
@@ -283,6 +284,8 @@ def hand_repetition(cleaning: dict, period: float) -> dict | None:
     peaks = hands.get("peaks") or {}
     if not peaks or not period > 0:
         return None
+    if period * (1 + HAND_PERIOD_TOLERANCE) > float(hands.get("max_lag_s", np.inf)):
+        return None  # slower than the lags the loader kept
     best = {"repeat": 0.0, "coordinate": None, "lag": None, "duration_s": float(hands.get("duration_s", 0.0))}
     for name, found in peaks.items():
         for lag, value in found:

@@ -361,6 +361,12 @@ def _trim(time, angles, names, rate, report, trim):
     return start, stop
 
 
+#: The hands' figures are kept for lags up to this (s): ten times the slowest default period, and
+#: a long take's peaks beyond it would only fill the record (pcpg.learning.hand_repetition does
+#: not judge a slower rhythm).
+HAND_MAX_LAG_S = 60.0
+
+
 def _hand_repetition(time, pts, sides, rate) -> dict:
     """The peaks of each hand coordinate's autocorrelation relative to its shoulder over the whole
     cleaned recording (CleaningReport.hands): the hand (the wrist when the hand is not tracked) of
@@ -372,8 +378,9 @@ def _hand_repetition(time, pts, sides, rate) -> dict:
                 continue
             path = pts[hand] - pts[s + "Shoulder"]
             for k, axis in enumerate("xyz"):
-                peaks[f"{hand} {axis}"] = repetition_peaks(path[:, k], rate)
-    return {"duration_s": float(time[-1] - time[0]), "peaks": peaks}
+                peaks[f"{hand} {axis}"] = repetition_peaks(path[:, k], rate, max_lag_s=HAND_MAX_LAG_S)
+    duration = float(time[-1] - time[0])
+    return {"duration_s": duration, "max_lag_s": min(0.75 * duration, HAND_MAX_LAG_S), "peaks": peaks}
 
 
 def points_to_demonstration(
