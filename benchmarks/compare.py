@@ -176,10 +176,15 @@ def _playback_error(pattern, t, x):
         return None
 
 
-def _run(label, t, x, names=None):
+def _run(label, t, x, names=None, demo=None):
+    """Learn with one of VARIANTS: the samples, or a recording's Demonstration (as pcpg learn does,
+    so that the checks that need the recording's points apply)."""
     method, options = VARIANTS[label]
     try:
-        r = pcpg.learn(t, x, names, method=method, options=options)
+        if demo is not None:
+            r = pcpg.learn(demo, method=method, options=options)
+        else:
+            r = pcpg.learn(t, x, names, method=method, options=options)
         return r, None
     except pcpg.PcpgError as exc:
         return None, str(exc).splitlines()[0][:160]
@@ -244,7 +249,7 @@ def run_recordings(demos: Path, quick):
             continue
         t, x, names = demo.time, demo.angles, list(demo.joint_names)
         for m in METHODS:
-            r, err = _run(m, t, x, names)
+            r, err = _run(m, t, x, names, demo=demo)
             row = dict(recording=path.name, folder=path.parent.name, method=m, duration_s=demo.duration,
                        joints=len(names))
             if r is None:
