@@ -42,16 +42,17 @@ def test_the_readme_picture_and_links_exist():
         assert (ROOT / t).exists(), f"README links to {t}, which does not exist"
 
 
-def test_the_learning_methods_table_is_the_measured_one():
-    """The README's headline table is the one benchmarks/compare.py wrote."""
-    text = README.read_text(encoding="utf-8")
+@pytest.mark.parametrize("page", [README, ROOT / "docs" / "methods.md"], ids=["README", "methods"])
+def test_the_learning_methods_table_is_the_measured_one(page):
+    """The headline table of the README and of docs/methods.md is the one benchmarks/compare.py wrote."""
+    text = page.read_text(encoding="utf-8")
     block = re.search(r"<!-- compare_headline:.*?-->\n(.*?)<!-- /compare_headline -->", text, re.S)
-    assert block, "the README has no compare_headline block"
+    assert block, f"{page.name} has no compare_headline block"
     source = ROOT / "benchmarks" / "results" / "compare_headline.md"
-    assert source.exists(), "the README quotes benchmarks/results/compare_headline.md, which is missing"
+    assert source.exists(), f"{page.name} quotes benchmarks/results/compare_headline.md, which is missing"
     rows = [ln for ln in source.read_text(encoding="utf-8").splitlines() if ln.startswith("|")]
     assert block.group(1).strip().splitlines() == rows, (
-        "the README's learning-methods table differs from benchmarks/results/compare_headline.md: copy it")
+        f"the learning-methods table of {page.name} differs from benchmarks/results/compare_headline.md: copy it")
 
 
 def test_the_rsl_benchmark_table_is_the_measured_one():
