@@ -151,7 +151,8 @@ def test_small_waves_between_a_large_raise_and_lowering_are_refused_by_the_hands
     assert 0.5 < large.options["hand_repeat"]["repeat"] < 0.6
     small = _framed_waves(tmp_path / "small.txt", 0.2)
     with pytest.raises(NoRhythmError, match=r"with 3\d % of its motion, under the 45 %.*The joint angles of the "
-                                            r"kept segment \(\d\.\d\d-\d\.\d\d s\) repeat at (0\.9[89]\d|1|1\.0\d) s"):
+                                            r"kept segment \(\d\.\d\d-\d\.\d\d s\) were learned at (0\.9[89]\d|1|1\.0\d) s: "
+                                            r"min_hand_repeat=0 keeps that pattern"):
         pcpg.learn(small)
     assert pcpg.learn(small, options={"min_hand_repeat": 0}).pattern.period == pytest.approx(1.0, rel=0.02)
 

@@ -305,8 +305,8 @@ def _weak_hands(hands: dict, period: float, threshold: float, segment=None) -> s
     if segment is not None and len(segment) == 2:
         kept = f" of the kept segment ({float(segment[0]):.2f}-{float(segment[1]):.2f} s)"
     return (f"the hands repeat too weakly to be a rhythm: {found}, under the {100 * threshold:.0f} % a usable "
-            f"rhythm needs (min_hand_repeat={threshold:g}). The joint angles{kept} repeat at {period:.3g} s: "
-            f"min_hand_repeat=0 learns them at that period")
+            f"rhythm needs (min_hand_repeat={threshold:g}). The joint angles{kept} were learned at "
+            f"{period:.3g} s: min_hand_repeat=0 keeps that pattern")
 
 
 def _reference(channel, x, names) -> int:
