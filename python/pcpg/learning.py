@@ -278,8 +278,8 @@ def hand_repetition(cleaning: dict, period: float) -> dict | None:
     hands through the retargeting, where an ill-conditioned joint can repeat better or worse than
     the motion did. The measure counts the whole recording, the raise into the rhythm and the
     lowering out of it included, and how much of it one period leaves: a perfect repetition of n
-    periods reads 1 - 1/n, three waves that repeat 80 % alike between a raise and a lowering
-    about 0.4."""
+    periods reads 1 - 1/n; a11_s08_e01 (../shared/demos), three waves of both hands between a
+    raise and a lowering, reads 0.42."""
     hands = (cleaning or {}).get("hands") or {}
     peaks = hands.get("peaks") or {}
     if not peaks or not period > 0:

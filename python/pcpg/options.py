@@ -48,6 +48,13 @@ MIN_HAND_REPEAT = 0.45
 _HAND_HELP = ("a point recording's hands must repeat at least this well at the learned period, over the whole "
               "cleaned recording: the standard autocorrelation of the best hand (or wrist) coordinate relative "
               "to its shoulder, which counts the motion that does not repeat; 0 to 1, 0: not checked")
+
+
+def _check_min_hand_repeat(options) -> None:
+    _number("min_hand_repeat", options.min_hand_repeat, 0.0, 1.0)
+    _set(options, "min_hand_repeat", float(options.min_hand_repeat))
+
+
 #: Integrators by name.
 INTEGRATORS = {"euler": _core.Integrator.EULER, "rk4": _core.Integrator.RK4}
 _INTEGRATOR_NAMES = {v: k for k, v in INTEGRATORS.items()}
@@ -219,8 +226,7 @@ class RslOptions(_Oscillators):
     def _check(self):
         super()._check()
         _set(self, "gains", Gains.coerce(self.gains))
-        _number("min_hand_repeat", self.min_hand_repeat, 0.0, 1.0)
-        _set(self, "min_hand_repeat", float(self.min_hand_repeat))
+        _check_min_hand_repeat(self)
         for name in ("initial_oscillators", "max_oscillators"):
             _number(name, getattr(self, name), *LIMITS["oscillators"], integer=True)
         if self.max_oscillators < self.initial_oscillators:
@@ -319,8 +325,7 @@ class FourierOptions(_Options):
     min_hand_repeat: float = _option(MIN_HAND_REPEAT, _HAND_HELP, "float", "X")
 
     def _check(self):
-        _number("min_hand_repeat", self.min_hand_repeat, 0.0, 1.0)
-        _set(self, "min_hand_repeat", float(self.min_hand_repeat))
+        _check_min_hand_repeat(self)
         _number("harmonics", self.harmonics, 1, 1000, integer=True)
         _set(self, "harmonics", int(self.harmonics))
         if self.period is not None:

@@ -361,16 +361,17 @@ def _trim(time, angles, names, rate, report, trim):
     return start, stop
 
 
-#: The hands' figures are kept for lags up to this (s): ten times the slowest default period, and
-#: a long take's peaks beyond it would only fill the record (pcpg.learning.hand_repetition does
-#: not judge a slower rhythm).
+#: The hands' figures are kept for lags up to this (s): nine times the default band's longest period
+#: (6.67 s); a long take's peaks beyond it would only fill the record (pcpg.learning.hand_repetition
+#: does not judge a slower rhythm).
 HAND_MAX_LAG_S = 60.0
 
 
 def _hand_repetition(time, pts, sides, rate) -> dict:
     """The peaks of each hand coordinate's autocorrelation relative to its shoulder over the whole
-    cleaned recording (CleaningReport.hands): the hand (the wrist when the hand is not tracked) of
-    each side of the person that the robot's arms follow."""
+    cleaned recording (CleaningReport.hands): the hand and the wrist (either may be missing, when
+    the cleaning dropped a point tracked in too few frames) of each side of the person that the
+    robot's arms follow."""
     peaks = {}
     for s in sides:
         for hand in (s + "Hand", s + "Wrist"):
