@@ -176,15 +176,12 @@ def _playback_error(pattern, t, x):
         return None
 
 
-def _run(label, t, x, names=None, demo=None):
-    """Learn with one of VARIANTS: the samples, or a recording's Demonstration (as pcpg learn does,
-    so that the checks that need the recording's points apply)."""
+def _run(label, *data):
+    """Learn ``data`` (a recording's Demonstration, as pcpg learn does, so that the checks that
+    need the recording's points apply; or the samples of a generated signal) with one of VARIANTS."""
     method, options = VARIANTS[label]
     try:
-        if demo is not None:
-            r = pcpg.learn(demo, method=method, options=options)
-        else:
-            r = pcpg.learn(t, x, names, method=method, options=options)
+        r = pcpg.learn(*data, method=method, options=options)
         return r, None
     except pcpg.PcpgError as exc:
         return None, str(exc).splitlines()[0][:160]
@@ -249,7 +246,7 @@ def run_recordings(demos: Path, quick):
             continue
         t, x, names = demo.time, demo.angles, list(demo.joint_names)
         for m in METHODS:
-            r, err = _run(m, t, x, names, demo=demo)
+            r, err = _run(m, demo)
             row = dict(recording=path.name, folder=path.parent.name, method=m, duration_s=demo.duration,
                        joints=len(names))
             if r is None:

@@ -94,7 +94,8 @@ def test_hands_that_repeat_too_weakly_refuse_the_demonstration_with_their_figure
         pcpg.learn(demo, method=method)
     message = str(info.value)
     assert message.startswith("wave.txt: the hands repeat too weakly to be a rhythm")
-    assert "RHand x, recurs one period (1.01 s) later with 41 % of its motion" in message  # 1.2 s is 20 % off
+    assert ("41 % of the motion of RHand x (relative to the shoulder) recurs one period (1.01 s) later over the "
+            "whole recording (9.97 s)") in message  # 1.2 s is 20 % off
     assert f"under the {100 * MIN_HAND_REPEAT:.0f} %" in message and "min_hand_repeat=0.45" in message
     assert info.value.hand_repeat["repeat"] == pytest.approx(0.41)
     assert pcpg.learn(demo, method=method, options={"min_hand_repeat": 0.4}).pattern.period == pytest.approx(1.0, rel=0.01)
@@ -150,7 +151,7 @@ def test_small_waves_between_a_large_raise_and_lowering_are_refused_by_the_hands
     assert large.pattern.period == pytest.approx(1.0, rel=0.02)
     assert 0.5 < large.options["hand_repeat"]["repeat"] < 0.6
     small = _framed_waves(tmp_path / "small.txt", 0.2)
-    with pytest.raises(NoRhythmError, match=r"with 3\d % of its motion, under the 45 %.*The joint angles of the "
+    with pytest.raises(NoRhythmError, match=r": 3\d % of the motion of .* recurs one period .*, under the 45 %.*The joint angles of the "
                                             r"kept segment \(\d\.\d\d-\d\.\d\d s\) were learned at (0\.9[89]\d|1|1\.0\d) s: "
                                             r"min_hand_repeat=0 keeps that pattern"):
         pcpg.learn(small)
@@ -177,7 +178,7 @@ def test_the_command_line_names_its_flag_and_writes_the_report_with_the_figure(t
     assert cli.main(["learn", str(tmp_path / "large.txt"), "-o", str(tmp_path / "large.json")]) == 0
     line = next(x for x in capsys.readouterr().out.splitlines() if x.startswith("hands: "))
     assert re.match(r"hands: 5\d % of the motion of [LR](Hand|Wrist) [xyz] \(relative to the shoulder\) recurs one "
-                    r"period later over the whole recording; at least 45 % is asked", line), line
+                    r"period \((0\.9[89]\d|1|1\.0\d) s\) later over the whole recording \(4\.93 s\); at least 45 % is asked", line), line
 
 
 @pytest.mark.parametrize("mirror", [False, True])

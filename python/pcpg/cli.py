@@ -628,9 +628,10 @@ def cmd_learn(args, console: Console) -> int:
     if (line := retargeting_line(demo.cleaning, demo.joint_names)) is not None:
         console.result(line)
     hands = result.options.get("hand_repeat")
-    if hands and hands.get("coordinate"):  # how far the demonstration is from the hands rule
-        console.result(f"hands: {100 * hands['repeat']:.0f} % of the motion of {hands['coordinate']} (relative to the "
-                       f"shoulder) recurs one period later over the whole recording; at least "
+    if hands:  # how far the demonstration is from the hands rule
+        from .learning import hand_repetition_text
+
+        console.result(f"hands: {hand_repetition_text(hands)}; at least "
                        f"{100 * result.options['min_hand_repeat']:.0f} % is asked (--min-hand-repeat)")
     for line in learned_pattern_warning(collision):
         console.info(line)

@@ -41,7 +41,8 @@ from .options import (AUTO_RK4_ABOVE, DEFAULT_BAND_HZ, INTEGRATORS, OPTIONS, Poo
                       resolve_integrator, resolve_options)
 from .pattern import Pattern
 
-__all__ = ["learn", "spread_frequencies", "slower_estimate", "slower_than_the_band", "hand_repetition"]
+__all__ = ["learn", "spread_frequencies", "slower_estimate", "slower_than_the_band", "hand_repetition",
+           "hand_repetition_text"]
 
 
 def _as_signal(time, signals, names):
@@ -269,7 +270,7 @@ def hand_repetition(cleaning: dict, period: float) -> dict | None:
     standard autocorrelation of any hand or wrist coordinate relative to its shoulder, over the
     whole cleaned recording, within HAND_PERIOD_TOLERANCE of ``period``.
 
-    Returns ``{"repeat", "coordinate", "lag", "duration_s"}`` (``repeat`` 0 and ``coordinate``
+    Returns ``{"repeat", "coordinate", "lag", "period", "duration_s"}`` (``repeat`` 0 and ``coordinate``
     None when no coordinate peaks near the period), or None when the demonstration holds no such
     figures (an angle table, a recording loaded without cleaning) or none at lags that long (a
     period beyond ``cleaning["hands"]["max_lag_s"]``, 60 s at most).
@@ -286,7 +287,8 @@ def hand_repetition(cleaning: dict, period: float) -> dict | None:
         return None
     if period * (1 + HAND_PERIOD_TOLERANCE) > float(hands.get("max_lag_s", np.inf)):
         return None  # slower than the lags the loader kept
-    best = {"repeat": 0.0, "coordinate": None, "lag": None, "duration_s": float(hands.get("duration_s", 0.0))}
+    best = {"repeat": 0.0, "coordinate": None, "lag": None, "period": float(period),
+            "duration_s": float(hands.get("duration_s", 0.0))}
     for name, found in peaks.items():
         for lag, value in found:
             if abs(lag / period - 1) <= HAND_PERIOD_TOLERANCE and value > best["repeat"]:
@@ -294,19 +296,22 @@ def hand_repetition(cleaning: dict, period: float) -> dict | None:
     return best
 
 
+def hand_repetition_text(hands: dict) -> str:
+    """:func:`hand_repetition`'s figure in words, as the refusal, ``pcpg learn`` and the report give it."""
+    where = f"over the whole recording ({float(hands.get('duration_s', 0.0)):.3g} s)"
+    if hands.get("coordinate") is None:
+        return f"no hand or wrist path relative to its shoulder repeats near the period ({hands['period']:.3g} s) {where}"
+    return (f"{100 * float(hands['repeat']):.0f} % of the motion of {hands['coordinate']} (relative to the shoulder) "
+            f"recurs one period ({float(hands['lag']):.3g} s) later {where}")
+
+
 def _weak_hands(hands: dict, period: float, threshold: float, segment=None) -> str:
-    where = f"over the whole recording ({hands['duration_s']:.3g} s)"
-    if hands["coordinate"] is None:
-        found = f"no hand or wrist path relative to its shoulder repeats near the period ({period:.3g} s) {where}"
-    else:
-        found = (f"{where} the best hand path relative to its shoulder, {hands['coordinate']}, recurs one period "
-                 f"({hands['lag']:.3g} s) later with {100 * hands['repeat']:.0f} % of its motion")
     kept = ""
     if segment is not None and len(segment) == 2:
         kept = f" of the kept segment ({float(segment[0]):.2f}-{float(segment[1]):.2f} s)"
-    return (f"the hands repeat too weakly to be a rhythm: {found}, under the {100 * threshold:.0f} % a usable "
-            f"rhythm needs (min_hand_repeat={threshold:g}). The joint angles{kept} were learned at "
-            f"{period:.3g} s: min_hand_repeat=0 keeps that pattern")
+    return (f"the hands repeat too weakly to be a rhythm: {hand_repetition_text(hands)}, under the "
+            f"{100 * threshold:.0f} % a usable rhythm needs (min_hand_repeat={threshold:g}). The joint angles{kept} "
+            f"were learned at {period:.3g} s: min_hand_repeat=0 keeps that pattern")
 
 
 def _reference(channel, x, names) -> int:

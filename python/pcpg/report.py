@@ -831,14 +831,6 @@ def _time_text(cleaning) -> str:
     return ", ".join(parts)
 
 
-def _hands_text(hands: Mapping) -> str:
-    """A row of :func:`pcpg.learning.hand_repetition`'s figures."""
-    if hands.get("coordinate") is None:
-        return "no hand path relative to its shoulder repeats near the period (over the whole recording)"
-    return (f"{100 * float(hands['repeat']):.0f} % of the motion of {hands['coordinate']} (relative to the shoulder) "
-            f"recurs {float(hands['lag']):.3f} s later, over the whole recording")
-
-
 def key_numbers(demonstration=None, learn_result=None, pattern=None, simulation=None, generated=None,
                 timings=None, estimate=None) -> list[tuple[str, str, str, Any]]:
     """The report's table: (section, quantity, formatted value, raw value) rows; ``estimate``: a
@@ -903,11 +895,11 @@ def key_numbers(demonstration=None, learn_result=None, pattern=None, simulation=
                 carriers = e.carriers(demonstration.joint_names)
                 add("period estimate", "carried by", ", ".join(carriers) or "no joint", carriers)
             if demonstration is not None:
-                from .learning import hand_repetition
+                from .learning import hand_repetition, hand_repetition_text
 
                 hands = hand_repetition(demonstration.cleaning, float(e.period))
                 if hands is not None:
-                    add("period estimate", "hands repeat", _hands_text(hands), hands["repeat"])
+                    add("period estimate", "hands repeat", hand_repetition_text(hands), hands["repeat"])
         else:
             add("period estimate", "period", "none found: " + (e.reason or "?"), None)
     p = pattern if pattern is not None else (learn_result.pattern if learn_result is not None else None)
@@ -943,7 +935,9 @@ def key_numbers(demonstration=None, learn_result=None, pattern=None, simulation=
             add("learning", "rounds", str(len(r.rounds)), len(r.rounds))
         hands = (r.options or {}).get("hand_repeat")
         if isinstance(hands, Mapping):
-            add("learning", "hands repeat", _hands_text(hands), hands.get("repeat"))
+            from .learning import hand_repetition_text
+
+            add("learning", "hands repeat", hand_repetition_text(hands), hands.get("repeat"))
         sim_t = simulated_learning_time(r)
         if sim_t:
             add("learning", "simulated learning time", f"{sim_t:.0f} s", sim_t)

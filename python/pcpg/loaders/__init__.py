@@ -57,7 +57,7 @@ def detect_format(path, text: str | None = None) -> str:
         return "bvh"
     if text is None:
         raw = read_bytes(p)
-        if p.lower().endswith(".c3d") or is_c3d(raw):
+        if _c3d_file(p, raw):
             return "c3d"
         text = decode_text(raw, p)
     if text.lstrip().startswith("{"):  # a pattern file, or inspect --json, given as a recording
@@ -109,6 +109,11 @@ def detect_format(path, text: str | None = None) -> str:
     )
 
 
+def _c3d_file(path: str, raw: bytes) -> bool:
+    """A C3D file: by its extension or its first bytes."""
+    return path.lower().endswith(".c3d") or is_c3d(raw)
+
+
 def _format_name(format, path):
     """The format ``format=`` names (aliases resolved), or None to detect it."""
     if format is None:
@@ -127,7 +132,7 @@ def _read(path, format):
     if f == "bvh":
         return "bvh", None, None
     raw = read_bytes(path)
-    if f == "c3d" or (f is None and (path.lower().endswith(".c3d") or is_c3d(raw))):
+    if f == "c3d" or (f is None and _c3d_file(path, raw)):
         return "c3d", None, raw
     if is_c3d(raw) and b"\x00" in raw[:512]:
         raise DemonstrationError(f"this is a C3D file (binary), not {f} text; format='c3d' (--format c3d) reads it",
