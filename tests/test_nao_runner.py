@@ -12,6 +12,7 @@ import json
 import signal
 import subprocess
 import sys
+import threading
 import time
 
 import numpy as np
@@ -410,3 +411,145 @@ def test_keys_without_a_terminal_and_control_in_timeline_mode_are_refused_before
     assert r.returncode == 1 and "--keys needs a terminal" in r.stderr and "connecting" not in r.stderr
     r = run_nao(drum_file, "--url", "tcp://127.0.0.1:9", "--control", tmp_path / "c.json")
     assert r.returncode == 1 and "apply to --mode stream" in r.stderr and "connecting" not in r.stderr
+
+
+@pytest.mark.parametrize("kind", ["fifo", "device", "directory", "link to a device"])
+def test_a_control_file_that_is_not_a_regular_file_is_refused_before_connecting(tmp_path, drum_file, kind):
+    import os
+
+    from pcpg.errors import RobotError
+    from pcpg.nao_runner import RunOptions
+
+    path = tmp_path / "control"
+    if kind == "fifo":
+        os.mkfifo(path)  # reading it would block until a writer comes: the robot would hold, stiff
+    elif kind == "device":
+        path = "/dev/zero"  # reading it would never end
+    elif kind == "directory":
+        path.mkdir()
+    else:
+        path.symlink_to("/dev/zero")
+    with pytest.raises(RobotError, match="not a regular file"):
+        RunOptions(mode="stream", control=str(path)).validate()
+    r = run_nao(drum_file, "--url", "tcp://127.0.0.1:9", "--mode", "stream", "--control", path, timeout=60)
+    assert r.returncode == 1 and "not a regular file" in r.stderr and "connecting" not in r.stderr
+    assert "Traceback" not in r.stderr and "internal error" not in r.stderr
+
+
+def _poll_in_time(control, now):
+    """poll() in a thread: a read that blocks fails the test instead of hanging it."""
+    done = threading.Event()
+
+    def target():
+        control.poll(now)
+        done.set()
+
+    threading.Thread(target=target, daemon=True).start()
+    assert done.wait(10.0), "reading the control file blocked"
+
+
+def test_the_control_file_is_read_without_blocking_bounded_and_judged_once_written(tmp_path):
+    import os
+
+    from pcpg.nao_runner import MAX_CONTROL_BYTES, RunOptions, _Control
+
+    path = tmp_path / "control.json"
+    said = []
+    opts = RunOptions(mode="stream", speed=1.0, amplitude=1.0, max_amplitude=2.0).validate()
+    c = _Control(str(path), opts, said.append)
+    t = [0.0]
+
+    def poll():
+        t[0] += 1.0
+        _poll_in_time(c, t[0])
+
+    # a file caught half-written (``echo`` truncates, then writes) is not complained about ...
+    path.write_text('{"amplitude": 0.')
+    poll()
+    assert said == [] and c.amplitude == 1.0
+    path.write_text('{"amplitude": 0.5}')  # ... and is taken once whole
+    poll()
+    assert c.amplitude == 0.5 and not any("ignored" in s for s in said)
+    # JSON nested too deeply to parse: ignored with the reason once it stays so, the run goes on
+    depth = (MAX_CONTROL_BYTES - 2) // 2
+    path.write_text("[" * depth + "]" * depth)
+    poll()
+    poll()
+    assert any("ignored (nested too deeply)" in s for s in said), said
+    # larger than a control file can be: not read at all
+    with open(path, "wb") as f:
+        f.truncate(MAX_CONTROL_BYTES + 1)
+    poll()
+    assert any(f"at most {MAX_CONTROL_BYTES} bytes" in s for s in said), said
+    # replaced by a FIFO while running: refused, not read (no writer would block the read forever)
+    path.unlink()
+    os.mkfifo(path)
+    poll()
+    assert any("not a regular file (a FIFO)" in s for s in said), said
+    n = len(said)
+    poll()  # said once, not at every look
+    assert len(said) == n
+    path.unlink()
+    path.write_text('{"amplitude": 1.5, "stop": true}')
+    poll()
+    assert c.amplitude == 1.5 and c.stop
+
+
+def test_motion_options_that_cannot_give_a_bounded_or_honest_plan_are_refused(drum_file, tmp_path):
+    from pcpg.errors import RobotError
+    from pcpg.nao_runner import MAX_MOVE_TIME, RunOptions, plan
+
+    pattern = make_pattern()
+    with pytest.raises(RobotError, match=r"at most 30 s is accepted: use --move-fraction 0\.\d+ or more"):
+        plan(pattern, RunOptions(move_fraction=1e-12))
+    with pytest.raises(RobotError, match="--duration applies to --mode stream"):
+        RunOptions(mode="timeline", duration=2.0).validate()
+    ok = plan(pattern, RunOptions(move_fraction=0.1))
+    assert ok["calls"][2]["duration_s"] <= MAX_MOVE_TIME
+    # a pattern that does not move reaches no limit at any speed: null in the plan, not Infinity
+    still = tmp_path / "still.json"
+    path = tmp_path / "plan.json"
+    make_pattern({n: (o, []) for n, o in zip(pattern.channel_names, pattern.offsets)}).save(still)
+    r = run_nao(still, "--dry-run", path, timeout=120)
+    assert r.returncode == 0, r.stderr
+    text = path.read_text()
+    assert "Infinity" not in text and "NaN" not in text
+    data = json.loads(text)
+    assert data["preflight"]["velocity"]["speed_factor"] is None
+
+
+@needs_qi
+@pytest.mark.parametrize("mode", ["stream", "timeline"])
+def test_a_failure_with_the_arms_stiff_ramps_down_and_says_so(robot, mode):
+    """Whatever fails once stiffness is on (here the runner's own wait, as a RecursionError or a
+    MemoryError would), the robot is moved back to the start pose before the error is raised."""
+    from pcpg.errors import RobotError
+    from pcpg.nao_runner import QiMotion, RunOptions, run
+
+    pattern = make_pattern()
+    motion = QiMotion(robot.url)
+    waits = [0]
+    real_sleep = motion.sleep_until
+
+    def failing_sleep(t):
+        waits[0] += 1
+        if waits[0] == 60:  # about a second into the rhythm
+            raise RecursionError("maximum recursion depth exceeded")
+        real_sleep(t)
+
+    motion.sleep_until = failing_sleep
+    opts = RunOptions(mode=mode, periods=200, move_fraction=0.5)
+    with pytest.raises(RobotError, match=r"the run failed with the arms stiff \(RecursionError: maximum recursion") as err:
+        run(pattern, motion, opts, info=lambda s: None)
+    assert "ramped down to the start pose over" in str(err.value)
+    calls = robot.calls()
+    names = list(pattern.channel_names)
+    assert any(c["method"] in ("setAngles", "angleInterpolation") for c in calls[3:])  # it was moving
+    kill = [i for i, c in enumerate(calls) if c["method"] == "killTasksUsingResources"]
+    last = [c for c in calls if c["method"] == "angleInterpolation"][-1]
+    assert kill and calls.index(last) > kill[-1]
+    assert [a if isinstance(a, float) else a[-1] for a in last["args"][1]] == pytest.approx(
+        [start_pose(pattern)[n] for n in names])
+    final = _final_pose(robot, names)
+    start = start_pose(pattern)
+    assert [final[n] for n in names] == pytest.approx([start[n] for n in names], abs=1e-6)

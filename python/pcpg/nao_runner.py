@@ -37,6 +37,7 @@ import json
 import math
 import os
 import signal
+import stat
 import threading
 import time
 from dataclasses import dataclass
@@ -46,7 +47,7 @@ from typing import Callable
 import numpy as np
 
 from . import nao
-from .errors import RobotError
+from .errors import RobotError, one_line
 
 __all__ = ["RunOptions", "run", "plan", "QiMotion", "PlannedMotion", "start_pose", "move_time",
            "ARM_CHAINS", "DEFAULT_RATE_HZ", "DEFAULT_MOVE_FRACTION"]
@@ -67,6 +68,8 @@ ARM_CHAINS = ("LArm", "RArm")
 GENERATOR_DT = 0.005
 #: How often the control file is looked at (s).
 CONTROL_POLL = 0.2
+#: Largest control file read (bytes); a larger one is ignored, not read.
+MAX_CONTROL_BYTES = 64 * 1024
 #: Most periods of one run, and the longest run (s).
 MAX_PERIODS = 10_000
 MAX_DURATION = 3600.0
@@ -113,6 +116,11 @@ class RunOptions:
             raise RobotError("--keys and --control apply to --mode stream (a timeline is sent whole)")
         if self.duration is not None and not 0 < float(self.duration) <= MAX_DURATION:
             raise RobotError(f"duration must be in (0, {MAX_DURATION:g}] s, got {self.duration}")
+        if self.duration is not None and self.mode != "stream":
+            raise RobotError(f"--duration applies to --mode stream; a timeline runs whole periods "
+                             f"(--periods, now {self.periods})")
+        if self.control:
+            _control_file_problem(Path(self.control), must_exist=False, raise_it=True)
         return self
 
 
@@ -374,6 +382,70 @@ class _Stop:
             self.reason = reason
 
 
+class _Unreadable(Exception):
+    """The control file is there but cannot be used (not a regular file, too large, unreadable)."""
+
+    def __init__(self, message: str, stamp):
+        super().__init__(message)
+        self.stamp = stamp
+
+
+def _control_file_problem(path: Path, *, must_exist: bool, raise_it: bool = False) -> str:
+    """Why ``path`` cannot serve as the control file ("" when it can, or does not exist yet and
+    ``must_exist`` is False). A FIFO, a device or a directory would block or never end a read."""
+    try:
+        st = os.stat(path)
+    except FileNotFoundError:
+        why = "no such file" if must_exist else ""
+    except OSError as exc:
+        why = exc.strerror or type(exc).__name__
+    else:
+        why = "" if stat.S_ISREG(st.st_mode) else f"not a regular file (a {_file_kind(st.st_mode)})"
+    if why and raise_it:
+        raise RobotError(f"--control {path}: {why}; give a regular file, written whole while the run goes on "
+                         f"(e.g. echo '{{\"speed\": 1.2}}' > control.json)")
+    return why
+
+
+def _file_kind(mode: int) -> str:
+    for test, name in ((stat.S_ISFIFO, "FIFO"), (stat.S_ISCHR, "character device"), (stat.S_ISBLK, "block device"),
+                       (stat.S_ISDIR, "directory"), (stat.S_ISSOCK, "socket")):
+        if test(mode):
+            return name
+    return "special file"
+
+
+def _read_control(path: Path):
+    """``(text, stamp)`` of the control file, or ``(None, None)`` when it does not exist (yet).
+
+    Opened without blocking and checked on the open descriptor, so a FIFO or device put in its
+    place while running is refused rather than read; at most :data:`MAX_CONTROL_BYTES` are read.
+    Raises :class:`_Unreadable`."""
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
+    except FileNotFoundError:
+        return None, None
+    except OSError as exc:
+        raise _Unreadable(exc.strerror or type(exc).__name__, ("error", str(exc))) from None
+    try:
+        st = os.fstat(fd)
+        stamp = (st.st_mtime_ns, st.st_size, st.st_ino)
+        if not stat.S_ISREG(st.st_mode):
+            raise _Unreadable(f"not a regular file (a {_file_kind(st.st_mode)})", stamp)
+        if st.st_size > MAX_CONTROL_BYTES:
+            raise _Unreadable(f"{st.st_size} bytes; a control file holds at most {MAX_CONTROL_BYTES} bytes", stamp)
+        data = os.read(fd, MAX_CONTROL_BYTES + 1)
+    except OSError as exc:
+        raise _Unreadable(exc.strerror or type(exc).__name__, ("error", str(exc))) from None
+    finally:
+        os.close(fd)
+    if len(data) > MAX_CONTROL_BYTES:
+        raise _Unreadable(f"more than {MAX_CONTROL_BYTES} bytes", stamp)
+    if not data.strip():
+        return None, None  # empty: being written
+    return data.decode("utf-8", "replace"), stamp
+
+
 class _Control:
     """The control file: JSON ``{"speed": X, "amplitude": Y, "stop": true}``, read when it changes."""
 
@@ -382,6 +454,7 @@ class _Control:
         self.opts = opts
         self.info = info
         self._stamp = None
+        self._pending = None  # the stamp of a file that did not parse at the last look
         self._next = 0.0
         self.speed = opts.speed
         self.amplitude = opts.amplitude
@@ -393,20 +466,30 @@ class _Control:
             return
         self._next = now + CONTROL_POLL
         try:
-            st = self.path.stat()
-        except OSError:
+            text, stamp = _read_control(self.path)
+        except _Unreadable as exc:
+            if exc.stamp != self._stamp:  # said once per change of the file
+                self._stamp = exc.stamp
+                self.info(f"{self.path}: ignored ({exc})")
             return
-        stamp = (st.st_mtime_ns, st.st_size)
-        if stamp == self._stamp:
+        if text is None or stamp == self._stamp:
             return
-        self._stamp = stamp
         try:
-            data = json.loads(self.path.read_text(encoding="utf-8"))
+            data = json.loads(text)
             if not isinstance(data, dict):
                 raise ValueError("not a JSON object")
-        except (OSError, ValueError) as exc:
-            self.info(f"{self.path}: ignored ({exc}); expected e.g. {{\"speed\": 1.2, \"amplitude\": 0.8}}")
+        except (ValueError, RecursionError) as exc:
+            # a file being written (``echo '{...}' > file``) may be read half-way: judged again at
+            # the next look, and reported only when it stays the same
+            if stamp != self._pending:
+                self._pending = stamp
+                self._next = now  # look again at the next tick
+                return
+            self._stamp = stamp
+            why = "nested too deeply" if isinstance(exc, RecursionError) else one_line(exc)
+            self.info(f"{self.path}: ignored ({why}); expected e.g. {{\"speed\": 1.2, \"amplitude\": 0.8}}")
             return
+        self._stamp = stamp
         for key, bound in (("speed", self.opts.max_speed), ("amplitude", self.opts.max_amplitude)):
             if key in data:
                 try:
@@ -586,12 +669,12 @@ def run(pattern, motion: _Motion, opts: RunOptions, info: Callable[[str], None] 
              f"{'with' if opts.drumsticks else 'without'} drumsticks)")
 
     control = _Control(None if isinstance(motion, PlannedMotion) else opts.control, opts, info)
+    t_move = _bounded_move_time(current, start, opts.move_fraction)
     stopped = None
     with _Stop(info) as stop:
         try:
             motion.call("stiffnessInterpolation", list(ARM_CHAINS), [[1.0]] * len(ARM_CHAINS),
                         [[STIFFNESS_TIME]] * len(ARM_CHAINS), duration=STIFFNESS_TIME)
-            t_move = move_time(current, start, opts.move_fraction)
             info(f"moving to the start pose over {t_move:.1f} s ...")
             motion.call("angleInterpolation", names, [start[n] for n in names], [t_move] * len(names), True,
                         duration=t_move)
@@ -604,10 +687,42 @@ def run(pattern, motion: _Motion, opts: RunOptions, info: Callable[[str], None] 
         except ConnectionLost as exc:
             summary["calls"] = motion.calls
             raise ConnectionLost(_after_lost(motion, exc, opts, names, start, info)) from None
+        except Exception as exc:  # noqa: BLE001 - stiffness is on: whatever failed, ramp down first
+            summary["calls"] = motion.calls
+            what = str(exc) if isinstance(exc, RobotError) else f"{type(exc).__name__}: {one_line(exc, 'no message')}"
+            raise RobotError(f"the run failed with the arms stiff ({what}); "
+                             f"{_ramp_down_after_failure(motion, names, start, opts, info)}") from exc
     summary["stopped"] = stopped
     summary["interrupted"] = stop.requested  # Ctrl-C (not a stop from the control file or a key)
     summary["calls"] = motion.calls
     return summary
+
+
+def _bounded_move_time(current: dict, start: dict, fraction: float) -> float:
+    """:func:`move_time`, refused (before anything moves) beyond :data:`MAX_MOVE_TIME`."""
+    t = move_time(current, start, fraction)
+    if t > MAX_MOVE_TIME:
+        need = move_time(current, start, 1.0) / MAX_MOVE_TIME
+        raise RobotError(f"the move to the start pose at --move-fraction {fraction:g} would take {t:.3g} s; "
+                         f"at most {MAX_MOVE_TIME:g} s is accepted: use --move-fraction {min(1.0, need):.2g} "
+                         f"or more")
+    return t
+
+
+def _ramp_down_after_failure(motion, names, start, opts, info) -> str:
+    """After a failure with the arms stiff: stop what runs and move back to the start pose from
+    where the robot is, at the run's move fraction. Returns what was done, for the message."""
+    try:
+        motion.call("killTasksUsingResources", names)
+        angles = motion.call("getAngles", names, True)
+        current = dict(zip(names, map(float, angles)))
+        t_back = min(move_time(current, start, opts.move_fraction), MAX_MOVE_TIME)
+        info(f"the run failed: ramping down to the start pose over {t_back:.1f} s ...")
+        motion.call("angleInterpolation", names, [start[n] for n in names], [t_back] * len(names), True,
+                    duration=t_back)
+        return f"ramped down to the start pose over {t_back:.1f} s"
+    except Exception as again:  # noqa: BLE001 - say what the robot was left doing
+        return f"could not ramp down ({one_line(again, type(again).__name__)}): the robot holds its last command, arms stiff"
 
 
 def _after_lost(motion, exc, opts, names, start, info) -> str:
@@ -801,4 +916,4 @@ def plan(pattern, opts: RunOptions, info: Callable[[str], None] = lambda s: None
 def write_json(path, data: dict) -> Path:
     from . import _files
 
-    return _files.write_text(Path(path), json.dumps(data, indent=1) + "\n")
+    return _files.write_text(Path(path), json.dumps(data, indent=1, allow_nan=False) + "\n")

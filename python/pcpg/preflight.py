@@ -136,9 +136,23 @@ class PreflightReport:
         return not self.problems
 
     def to_dict(self) -> dict:
-        return {"ok": self.ok, "speed": self.speed, "amplitude": self.amplitude, "period_s": self.period_s,
-                "problems": list(self.problems), "position": self.position, "velocity": self.velocity,
-                "effort": self.effort, "self_collision": self.self_collision}
+        """A JSON-ready copy. Figures that are not finite become None: a speed factor is infinite
+        when no speed reaches the limit (a pattern that does not move), the period when the
+        pattern does not move at all (fundamental 0)."""
+        return _finite({"ok": self.ok, "speed": self.speed, "amplitude": self.amplitude, "period_s": self.period_s,
+                        "problems": list(self.problems), "position": self.position, "velocity": self.velocity,
+                        "effort": self.effort, "self_collision": self.self_collision})
+
+
+def _finite(x):
+    """``x`` with every float that is not finite replaced by None (JSON has no Infinity or NaN)."""
+    if isinstance(x, dict):
+        return {k: _finite(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_finite(v) for v in x]
+    if isinstance(x, (float, np.floating)):
+        return float(x) if math.isfinite(x) else None
+    return x
 
 
 def _held(hold) -> dict:
