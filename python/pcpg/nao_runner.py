@@ -24,7 +24,11 @@ speed is below twice its mean); the amplitude ramps in from 0 over the first per
 on stop; the start (and end) pose is the pattern's offsets, where the amplitude-0 cycle sits.
 SIGINT (Ctrl-C) or a stop in the control file ramps down and returns to the start pose; a lost
 connection is reported with what the robot was left doing, after one attempt to reconnect and
-return to the start pose. A second Ctrl-C aborts at once.
+return to the start pose. Any other failure once stiffness is on stops what runs and moves the
+arms back to the start pose before the error is raised. A second Ctrl-C aborts at once.
+
+The control file must be a regular file (a FIFO or a device is refused before connecting, and
+ignored if one replaces it while running); at most :data:`MAX_CONTROL_BYTES` of it are read.
 
 ``dry_run`` writes the plan (every call with its time) without connecting; ``qi`` is not needed.
 The robot's current angles are unknown then: the plan's move to the start pose starts from the
