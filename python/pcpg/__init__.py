@@ -6,30 +6,43 @@ The pipeline: a recording -> :class:`Demonstration` -> :func:`learn` -> :class:`
 
 from __future__ import annotations
 
-from . import _core
+import importlib
+
 from ._version import __version__
-from .errors import (
-    BatchError,
-    DemonstrationError,
-    InputFileError,
-    LearningError,
-    NoRhythmError,
-    OutputFileError,
-    PatternError,
-    PatternFileError,
-    PcpgError,
-    SimulationError,
-)
-from .batch import BatchReport, learn_batch
-from .builtin_demo import default_demonstration, write_default_recording
-from .demonstration import Demonstration
-from .learned import LearnHistory, LearnResult
-from .learning import learn
-from .loaders import load_demonstration
-from .options import AfsOptions, FourierOptions, Gains, PoolOptions, RslOptions
-from .pattern import Pattern, PatternGenerator, Trajectory
-from .retarget import retarget_arms
-from .sim import Impulse, SimulationResult
+
+#: Where each public name lives. The package face is lazy (PEP 562): ``import pcpg`` loads
+#: nothing but this table, and ``pcpg.learn`` imports the learner when it is first used, so a
+#: command line start (``pcpg --version``) or ``import pcpg.pattern`` pays only for what it uses.
+_WHERE = {
+    "BatchError": "errors", "DemonstrationError": "errors", "InputFileError": "errors",
+    "LearningError": "errors", "NoRhythmError": "errors", "OutputFileError": "errors",
+    "PatternError": "errors", "PatternFileError": "errors", "PcpgError": "errors",
+    "SimulationError": "errors",
+    "BatchReport": "batch", "learn_batch": "batch",
+    "default_demonstration": "builtin_demo", "write_default_recording": "builtin_demo",
+    "Demonstration": "demonstration",
+    "LearnHistory": "learned", "LearnResult": "learned",
+    "learn": "learning",
+    "load_demonstration": "loaders",
+    "AfsOptions": "options", "FourierOptions": "options", "Gains": "options", "PoolOptions": "options",
+    "RslOptions": "options",
+    "Pattern": "pattern", "PatternGenerator": "pattern", "Trajectory": "pattern",
+    "retarget_arms": "retarget",
+    "Impulse": "sim", "SimulationResult": "sim",
+}
+
+
+def __getattr__(name: str):
+    module = _WHERE.get(name)
+    if module is None:
+        raise AttributeError(f"module 'pcpg' has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value  # once imported, an ordinary attribute
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_WHERE))
 
 
 __all__ = [

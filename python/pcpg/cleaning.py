@@ -27,7 +27,6 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
-from scipy import signal
 
 from . import metrics
 from .errors import DemonstrationError
@@ -356,6 +355,8 @@ def lowpass(values: np.ndarray, rate: float, cutoff: float | None, order: int = 
         # a cutoff far below the Nyquist frequency makes the filter's matrices singular
         raise DemonstrationError(f"cannot low-pass at {cutoff:g} Hz a signal sampled at {rate:.6g} Hz "
                                  f"(the rate must be at most {MAX_RATE:g} Hz and the cutoff above 1e-4 of Nyquist)")
+    from scipy import signal  # here, not at the top: scipy.signal costs a second of every start-up
+
     try:
         sos = signal.butter(order, cutoff, fs=rate, output="sos")
         padlen = min(3 * (2 * sos.shape[0] + 1), values.shape[0] - 1)
