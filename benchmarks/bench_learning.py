@@ -6,9 +6,10 @@ playback error, oscillators used, rounds, simulated and wall time, side by side 
 - a fixed pool of the same final size for the same total simulated time (RSL off), and
 - an offline least-squares Fourier fit given the true period (generated signals only), with as
   many harmonics as RSL used: the best a fit of that size can do.
-Playback error is the waveform error of DESIGN.md: one learned cycle against one period of the
-clean reference (generated) or the recording's last periods (recordings), best circular shift,
-RMS over the reference's standard deviation.
+Playback error is the waveform error of docs/design.md ("Measuring how well a pattern was
+learned"): one learned cycle against one period of the clean reference (generated) or the
+recording's last periods (recordings), best circular shift, RMS over the reference's standard
+deviation.
 
 Also times 10-channel demonstrations: a generated 30 s one (ten joints sharing a 1.2 Hz rhythm at
 30 Hz, the Kinect's rate, with 2 % noise) and the built-in 21.4 s drumming recording's ten joints.

@@ -13,7 +13,7 @@ Signal classes (generated, ground truth known):
   drift      tempo drifting +-4 % (sinusoidally) or +5 % (linearly) over the recording
 Recordings: every file in ../shared/demos that pcpg.load_demonstration reads (skipped when absent).
 
-Measures per method and signal (DESIGN.md, "Measuring how well a pattern was learned"):
+Measures per method and signal (docs/design.md, "Measuring how well a pattern was learned"):
   fundamental error  |w / w_true - 1| (drift: w_true is the mean frequency)
   waveform error     one cycle of the pattern against one period of the clean reference, best
                      circular shift, RMS / std (pcpg.testing.signal_error); for recordings
@@ -413,7 +413,7 @@ def markdown(gen, rec, have_rec, head_md, files, meta):
          f"fixed pool of 6 Hopf oscillators per channel spread over {band_text}, 200 s; afs: adaptive Fourier series, "
          "M = 10, K = 5, eta = 1, started at 1 Hz, 200 s, state averaged over the last 40 s; afs K=20: the same with "
          "K = 20, eta = 2; fourier: offline least squares, period from the "
-         "autocorrelation). A fundamental counts as found within 0.5 %; waveform error is the DESIGN.md measure "
+         "autocorrelation). A fundamental counts as found within 0.5 %; waveform error is the measure of docs/design.md "
          "(one cycle, best shift, RMS / std). Convergence: simulated time until the frequency stays within 1 % "
          "(rsl: at the end of a round).", "", "## Headline", "", head_md, "",
          f"![fundamental error]({files['fundamental_error']})", "", f"![waveform error]({files['waveform_error']})",

@@ -1,4 +1,5 @@
-// Repeated suggestion learning: the loop of DESIGN.md over the stages of rsl_stages.hpp.
+// Repeated suggestion learning: the loop of docs/design.md ("Repeated suggestion learning") over
+// the stages of rsl_stages.hpp.
 #include "pcpg/rsl.hpp"
 
 #include <algorithm>

@@ -1,6 +1,7 @@
 // Internal to the core: the stages of repeated suggestion learning (pcpg/rsl.hpp), each a
 // function with its own inputs and outputs, so that learn_rsl (rsl.cpp) reads as the loop of
-// DESIGN.md and every stage is tested on hand-built inputs (tests/cpp/test_rsl_stages.cpp).
+// docs/design.md ("Repeated suggestion learning") and every stage is tested on hand-built inputs
+// (tests/cpp/test_rsl_stages.cpp).
 //
 // One round:   schedule_round -> run_round -> read_oscillators -> channel_peaks ->
 //              find_fundamental (+ snap_to_loop) -> freeze_pattern -> evaluate_round ->
@@ -191,12 +192,12 @@ FrozenPattern freeze_pattern(const std::vector<std::vector<Peak>>& peaks, const 
                              const std::vector<std::string>& names, const Eigen::VectorXd& weight, int ref_channel,
                              double wf, double ceiling, const RslTuning& t);
 
-/// Waveform error (DESIGN.md) of a round: one cycle of the pattern against one period of the
-/// demonstration (the mean of its last `max_cycles` periods, at most as many as the loop holds,
-/// before the end of the round, at loop time u_end of the loop grid `full`, nf columns over
-/// loop_length) on `bins` phases, scored by pcpg::cycle_error (pcpg/metrics.hpp) with the
-/// channels weighted by their share of the motion (`weight`); per channel into channel_error
-/// (indexed by channel) when given.
+/// Waveform error (docs/design.md, "Measuring how well a pattern was learned") of a round: one
+/// cycle of the pattern against one period of the demonstration (the mean of its last
+/// `max_cycles` periods, at most as many as the loop holds, before the end of the round, at loop
+/// time u_end of the loop grid `full`, nf columns over loop_length) on `bins` phases, scored by
+/// pcpg::cycle_error (pcpg/metrics.hpp) with the channels weighted by their share of the motion
+/// (`weight`); per channel into channel_error (indexed by channel) when given.
 double round_waveform_error(const Pattern& pattern, const Normalization& norm, const std::vector<int>& active,
                             const Eigen::VectorXd& weight, const Eigen::MatrixXd& full, double loop_length,
                             double u_end, double period, int max_cycles, int bins, std::vector<double>* channel_error);

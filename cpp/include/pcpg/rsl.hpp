@@ -1,5 +1,5 @@
 // Repeated suggestion learning (RSL): rounds of suggest -> learn -> assess -> re-suggest around
-// the oscillator pools of pcpg::Learner (DESIGN.md, "Repeated suggestion learning").
+// the oscillator pools of pcpg::Learner (docs/design.md, "Repeated suggestion learning").
 //
 // Before round 0 the recording's own period is estimated from its autocorrelation
 // (pcpg/metrics.hpp): it decides whether there is a rhythm to learn (at least two periods, a

@@ -13,7 +13,8 @@ Its submodules, each imported on its own:
   kinematics written independently of :mod:`pcpg.retarget`) and writers of recordings in the
   formats the loaders read (Kinect v1, MSR Real3D, position and angle tables, BVH);
 * :mod:`pcpg.testing.reference`: the NumPy reference of the learning dynamics, the executable
-  specification of DESIGN.md's equations, used to check the C++ core and as its speed baseline;
+  specification of the equations of docs/design.md ("The oscillator pool"), used to check the
+  C++ core and as its speed baseline;
 * :mod:`pcpg.testing.fake_nao`: a stand-in for NAO behind the real transport (a ``qi.Session``
   on 127.0.0.1 with a fake ``ALMotion``), run in a subprocess; needs the ``qi`` package.
 

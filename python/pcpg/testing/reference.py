@@ -2,7 +2,7 @@
 independently of the C++ core.
 
 :class:`ReferencePool` is the executable specification of the oscillator-pool equations of
-DESIGN.md ("The oscillator pool"): the same state (x, y, w, a, p per oscillator, c per channel),
+docs/design.md ("The oscillator pool"): the same state (x, y, w, a, p per oscillator, c per channel),
 the same derivatives, the same Euler and RK4 steps, in the textbook form th_i = atan2(x_i, -y_i)
 and sin(d_i - p_i) where the core uses an equivalent sin/cos expansion. It is used for two
 things only: to check the core step by step (tests/test_core_dynamics.py) and as the speed
