@@ -299,6 +299,64 @@ PYBIND11_MODULE(_core, m) {
         },
         "pattern"_a, "reference"_a, "channels"_a, "weight"_a = std::vector<double>{});
 
+  py::class_<pcpg::FidelityOptions>(m, "FidelityOptions",
+                                    "How cycle_fidelity cuts and judges (pcpg/fidelity.hpp); the defaults are the core's")
+      .def(py::init<>())
+      .def_readwrite("bins", &pcpg::FidelityOptions::bins)
+      .def_readwrite("steps_per_period", &pcpg::FidelityOptions::steps_per_period)
+      .def_readwrite("min_cycle", &pcpg::FidelityOptions::min_cycle)
+      .def_readwrite("max_cycle", &pcpg::FidelityOptions::max_cycle)
+      .def_readwrite("max_cycles", &pcpg::FidelityOptions::max_cycles)
+      .def_readwrite("variation_floor", &pcpg::FidelityOptions::variation_floor)
+      .def_readwrite("still_amplitude", &pcpg::FidelityOptions::still_amplitude)
+      .def_readwrite("min_periodicity", &pcpg::FidelityOptions::min_periodicity)
+      .def_readwrite("lost_ratio", &pcpg::FidelityOptions::lost_ratio)
+      .def_readwrite("overshoot_ratio", &pcpg::FidelityOptions::overshoot_ratio)
+      .def_readwrite("invented_factor", &pcpg::FidelityOptions::invented_factor)
+      .def_readwrite("max_ratio", &pcpg::FidelityOptions::max_ratio)
+      .def_readwrite("ratio_cycles", &pcpg::FidelityOptions::ratio_cycles);
+
+  py::class_<pcpg::CycleFidelity>(m, "CycleFidelity")
+      .def_readonly("cycles", &pcpg::CycleFidelity::cycles)
+      .def_readonly("boundaries", &pcpg::CycleFidelity::boundaries)
+      .def_readonly("period", &pcpg::CycleFidelity::period)
+      .def_readonly("drift", &pcpg::CycleFidelity::drift)
+      .def_readonly("error", &pcpg::CycleFidelity::error)
+      .def_readonly("variation", &pcpg::CycleFidelity::variation)
+      .def_readonly("ratio", &pcpg::CycleFidelity::ratio)
+      .def_readonly("cycle_errors", &pcpg::CycleFidelity::cycle_errors)
+      .def_readonly("channel_error", &pcpg::CycleFidelity::channel_error)
+      .def_readonly("channel_variation", &pcpg::CycleFidelity::channel_variation)
+      .def_readonly("channel_rms", &pcpg::CycleFidelity::channel_rms)
+      .def_readonly("person_amplitude", &pcpg::CycleFidelity::person_amplitude)
+      .def_readonly("pattern_amplitude", &pcpg::CycleFidelity::pattern_amplitude)
+      .def_readonly("amplitude_ratio", &pcpg::CycleFidelity::amplitude_ratio)
+      .def_readonly("phase_lag", &pcpg::CycleFidelity::phase_lag)
+      .def_readonly("periodicity", &pcpg::CycleFidelity::periodicity)
+      .def_readonly("carriers", &pcpg::CycleFidelity::carriers)
+      .def_readonly("lost", &pcpg::CycleFidelity::lost)
+      .def_readonly("overshoot", &pcpg::CycleFidelity::overshoot)
+      .def_readonly("invented", &pcpg::CycleFidelity::invented)
+      .def_readonly("faithful", &pcpg::CycleFidelity::faithful)
+      .def_readonly("person_cycle", &pcpg::CycleFidelity::person_cycle)
+      .def_readonly("pattern_cycle", &pcpg::CycleFidelity::pattern_cycle);
+
+  m.def("cycle_fidelity",
+        [](const pcpg::Pattern& pattern, const Eigen::Ref<const Eigen::VectorXd>& times,
+           const Eigen::Ref<const RowMatrix>& values, const pcpg::FidelityOptions& options) {
+          pcpg::SignalView s = view(times, values);
+          pcpg::CycleFidelity out;
+          std::string message;
+          pcpg::Result r;
+          {
+            py::gil_scoped_release release;
+            r = pcpg::cycle_fidelity(pattern, s, options, &out, &message);
+          }
+          check(r, "cycle_fidelity", message);
+          return out;
+        },
+        "pattern"_a, "times"_a, "values"_a, "options"_a = pcpg::FidelityOptions{});
+
   m.def("make_pattern",
         [](const pcpg::Learner& l, const std::vector<std::string>& names, const std::string& provenance,
            double min_amplitude) {

@@ -11,6 +11,7 @@ add_library(pcpg STATIC
   src/rsl_stages.cpp
   src/tempo.cpp
   src/metrics.cpp
+  src/fidelity.cpp
   src/afs.cpp
 )
 add_library(pcpg::pcpg ALIAS pcpg)

@@ -10,6 +10,7 @@ add_executable(pcpg_tests
   test_pattern_io.cpp
   test_generator.cpp
   test_metrics.cpp
+  test_fidelity.cpp
   test_rsl_stages.cpp)
 target_link_libraries(pcpg_tests PRIVATE pcpg::pcpg pcpg_options nlohmann_json::nlohmann_json GTest::gtest_main)
 # test_rsl_stages.cpp tests the stages of repeated suggestion learning, internal to the core.

@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "pcpg/batch.hpp"
+#include "pcpg/fidelity.hpp"  // cycle_fidelity: the cycle-by-cycle measure
 #include "pcpg/pattern.hpp"
 #include "pcpg/result.hpp"
 
