@@ -57,6 +57,8 @@ class LearnResult:
         The options used as plain values, defaults included (the method's options object's
         ``to_dict()``), with what learning resolved: the integrator ``"auto"`` chose, the
         reference channel's name, an estimated period. The pattern's provenance stores the same.
+        For rsl and the Fourier fit, ``options["segment"]`` tells which part of the signals was
+        learned (see :attr:`segment`).
     wall_time : float
         Seconds of computation.
     """
@@ -67,9 +69,26 @@ class LearnResult:
     options: dict = field(default_factory=dict)
     wall_time: float = 0.0
 
+    @property
+    def segment(self) -> dict | None:
+        """The part of the signals rsl and the Fourier fit learned (``options["segment"]``; None for
+        pool and afs, which learn every sample): ``start_s`` and ``stop_s`` (the first and the last
+        sample learned, in the signals' time), ``trimmed`` (whether learn cut anything),
+        ``trimmed_start_s`` and ``trimmed_end_s`` (the seconds cut before and after), ``period`` and
+        ``strength`` of the rhythm the cut was judged by, ``reason`` ("ok" when the rhythm's ends were
+        found; else why nothing was cut), ``by`` ("learn"; "load_demonstration" for a Demonstration
+        the loader made, which learn does not trim again; None with ``trim=False``) and ``message``,
+        all of it in a sentence (:func:`pcpg.learning.rhythmic_segment`)."""
+        seg = self.options.get("segment") if isinstance(self.options, dict) else None
+        return seg if isinstance(seg, dict) else None
+
     def __repr__(self) -> str:
+        seg = self.segment
+        cut = ""
+        if seg is not None and seg.get("trimmed"):
+            cut = f", learned {float(seg['start_s']):.3g}-{float(seg['stop_s']):.3g} s"
         return (f"LearnResult({self.pattern!r}, rounds={len(self.rounds)}, "
-                f"wall_time={self.wall_time:.2f} s)")
+                f"wall_time={self.wall_time:.2f} s{cut})")
 
 
 def kept_round(rounds) -> dict | None:

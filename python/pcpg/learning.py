@@ -17,6 +17,9 @@ Methods
     Baseline: an offline least-squares Fourier fit with a period estimated from the
     autocorrelation (or ``period=``); see :mod:`pcpg.baselines`.
 
+rsl and ``fourier`` learn the rhythmic part of sampled signals, as the loader's ``trim`` finds it
+(:func:`rhythmic_segment`; ``trim=False`` learns every sample); ``pool`` and ``afs`` every sample.
+
 Each method has its options class in :mod:`pcpg.options` (``RslOptions``, ``PoolOptions``,
 ``AfsOptions``, ``FourierOptions``); ``learn(data, method=..., options=...)`` takes one of them or
 a dict of its fields. Frequencies are angular (rad/s) throughout, times are in seconds.
@@ -42,7 +45,7 @@ from .options import (AUTO_RK4_ABOVE, DEFAULT_BAND_HZ, INTEGRATORS, OPTIONS, Poo
 from .pattern import Pattern
 
 __all__ = ["learn", "spread_frequencies", "slower_estimate", "slower_than_the_band", "hand_repetition",
-           "hand_repetition_text"]
+           "hand_repetition_text", "rhythmic_segment"]
 
 
 def _as_signal(time, signals, names):
@@ -74,7 +77,13 @@ def _as_signal(time, signals, names):
         raise LearningError(f"time must increase strictly; sample {k} is at {t[k]} s after {t[k - 1]} s")
     if names is None:
         names = [f"channel{c}" for c in range(x.shape[1])] if x.shape[1] > 1 else ["signal"]
-    names = [str(n) for n in names]
+    if isinstance(names, (str, bytes)):  # list("ab") would be two channels 'a' and 'b'
+        raise TypeError(f"names must be a sequence of channel names, got the string {names!r}; "
+                        f"for one channel pass [{names!r}]")
+    try:
+        names = [str(n) for n in names]
+    except TypeError:
+        raise TypeError(f"names must be a sequence of channel names, got {type(names).__name__}") from None
     if len(names) != x.shape[1]:
         raise LearningError(f"{len(names)} names given for {x.shape[1]} channels")
     if len(set(names)) != len(names):
@@ -148,6 +157,8 @@ def learn(
         With sample times: one column per channel (joint), any units.
     names : sequence of str, optional
         With sample times: channel names (default ``channel0..``, or ``signal`` for one channel).
+        A string is refused (TypeError), also for one channel: ``"ab"`` is not read as the names
+        ``a`` and ``b``, nor as one name; pass ``["ab"]``.
     method : {"rsl", "pool", "afs", "fourier"}, optional
         See the module documentation. Default: the method of ``options`` when it is an options
         object, else ``"rsl"``.
@@ -163,6 +174,17 @@ def learn(
     Returns
     -------
     LearnResult
+
+    Notes
+    -----
+    rsl and the Fourier fit learn the rhythmic part of sampled signals: the rest, raise and
+    lowering before and after the rhythm are cut as :func:`pcpg.load_demonstration` cuts them
+    (:func:`rhythmic_segment`; option ``trim``, on by default). A Demonstration the loader made is
+    learned as the loader's own ``trim`` left it, never trimmed twice; one made by hand (without
+    the loader's record ``cleaning["rhythm"]``) is trimmed like sampled signals. The part learned
+    is ``result.segment`` (``result.options["segment"]``, also in the pattern's provenance), with
+    a ``message`` that says it in words. pool and afs, the published baselines, learn every sample
+    they are given.
     """
     from .demonstration import Demonstration
     from .options import owners
@@ -189,6 +211,8 @@ def learn(
     t, x, names = _as_signal(t, x, names)
     record = opts.to_dict()
     started = _time.perf_counter()
+    if hasattr(opts, "trim"):  # rsl and the Fourier fit learn the rhythmic part; pool and afs every sample
+        t, x, record["segment"] = _learned_segment(data, t, x, opts)
     if opts.method in ("fourier", "rsl"):
         try:
             if opts.method == "fourier":
@@ -222,6 +246,132 @@ def learn(
         else:
             result = learn_afs(t, x, names, mean, scale, ref, opts, record, progress, source)
     return LearnResult(result[0], result[1], result[2], record, _time.perf_counter() - started)
+
+
+#: rhythmic_segment cuts nothing when no channel's middle half moves more than this share of the
+#: channel's standard deviation over the whole signal: the loader's ``min_motion`` (3 degrees of a
+#: joint angle) in units of the signal itself, which may be any. A still pose between a raise and a
+#: lowering is no rhythm, however well it repeats.
+SEGMENT_MIN_MOTION = 0.1
+
+
+def rhythmic_segment(time, signals, band=DEFAULT_BAND_HZ) -> dict:
+    """The rhythmic part of sampled signals, found as :func:`pcpg.load_demonstration` (``trim``)
+    finds it: :func:`pcpg.cleaning.detect_rhythmic_segment` on the signals, each channel in units of
+    its standard deviation (so that any units will do; see SEGMENT_MIN_MOTION), irregular samples
+    put on a uniform grid at their median interval for the detection only.
+
+    Returns a dict of plain values: ``start_s`` and ``stop_s`` (times of the first and the last
+    sample kept, in ``time``'s axis), ``trimmed_start_s`` and ``trimmed_end_s`` (seconds cut before
+    and after), ``trimmed`` (whether anything was cut), ``period`` (s, or None) and ``strength``
+    of the rhythm the detection judged by, and its ``reason`` ("ok" when it found the rhythm's
+    ends; else why nothing was cut)."""
+    from .cleaning import detect_rhythmic_segment, uniform_grid  # the loader's detection
+    from .errors import DemonstrationError
+
+    t, x, _ = _as_signal(time, signals, None)
+    whole = {"start_s": float(t[0]), "stop_s": float(t[-1]), "trimmed_start_s": 0.0, "trimmed_end_s": 0.0,
+             "trimmed": False, "period": None, "strength": 0.0}
+    try:
+        grid, rate, irregular = uniform_grid(t)
+    except DemonstrationError as exc:
+        return {**whole, "reason": f"not judged: {exc}"}
+    if not irregular and grid.size == t.size:
+        values = x
+    else:
+        values = np.column_stack([np.interp(grid, t, x[:, c]) for c in range(x.shape[1])])
+    spread = values.std(axis=0)
+    values = (values - values.mean(axis=0)) / np.where(spread > 0, spread, 1.0)
+    seg = detect_rhythmic_segment(values, rate, band=tuple(band), min_motion=SEGMENT_MIN_MOTION)
+    out = {**whole, "period": None if seg["period"] is None else float(seg["period"]),
+           "strength": float(seg["strength"]), "reason": str(seg["reason"])}
+    start, stop = int(seg["start"]), int(seg["stop"])
+    if seg["reason"] == "ok":
+        start, stop = _moving_ends(values, rate, start, stop, float(seg["period"]), band)
+    if seg["reason"] != "ok" or (start == 0 and stop >= grid.size):
+        return out
+    first, last = float(grid[start]), float(grid[stop - 1])
+    kept = t[(t >= first - 1e-9) & (t <= last + 1e-9)]
+    if kept.size < 4:
+        return {**out, "reason": "the rhythmic stretch holds fewer than 4 samples; nothing cut"}
+    return {**out, "start_s": float(kept[0]), "stop_s": float(kept[-1]), "trimmed": True,
+            "trimmed_start_s": float(kept[0] - t[0]), "trimmed_end_s": float(t[-1] - kept[-1])}
+
+
+#: The ends of the rhythmic part rhythmic_segment keeps: the first and the last sample at the centre
+#: of a period whose motion reaches this share of the motion of the part's middle half (the
+#: loader's ``min_energy``, judged on the period centred on each sample).
+SEGMENT_MIN_ENERGY = 0.3
+
+
+def _moving_ends(values, rate, start, stop, period, band) -> tuple[int, int]:
+    """The segment [start, stop) of the grid ``values`` (G, C) narrowed to the samples at the centre
+    of a period that moves (SEGMENT_MIN_ENERGY; a sample within half a period of the grid's ends is
+    judged by the grid's first or last period), the channels weighted by how much they carry the
+    rhythm of the segment's middle half. The detection judges each end by the period after a sample
+    (the start) or a period before it (the end), and so keeps up to most of a period of rest
+    there, which the learner's final round, on the last whole periods it is given, would learn."""
+    P = int(round(period * rate))
+    G = values.shape[0]
+    if P < 2 or stop - start < 3 * P or G < P:
+        return start, stop
+    x = values[start:stop]
+    mid = x[x.shape[0] // 4: x.shape[0] - x.shape[0] // 4]
+    try:
+        e = _metrics.estimate_period(np.arange(mid.shape[0]) / rate, mid, band)
+    except LearningError:
+        return start, stop
+    a = np.asarray(e.channel_weight, dtype=float) if e.found else np.ones(x.shape[1])
+    reference = float(np.dot(a, mid.var(axis=0)))
+    if not reference > 0:
+        return start, stop
+    c = np.concatenate([np.zeros((1, values.shape[1])), np.cumsum(values, axis=0)])
+    c2 = np.concatenate([np.zeros((1, values.shape[1])), np.cumsum(values ** 2, axis=0)])
+    mean, square = (c[P:] - c[:-P]) / P, (c2[P:] - c2[:-P]) / P  # row i: samples [i, i + P)
+    energy = np.maximum(square - mean ** 2, 0.0) @ a / reference
+    rows = np.clip(np.arange(start, stop) - P // 2, 0, energy.size - 1)  # the period centred on each sample
+    moving = np.flatnonzero(energy[rows] >= SEGMENT_MIN_ENERGY)
+    if moving.size == 0 or moving[-1] + 1 - moving[0] < 3 * P:
+        return start, stop
+    return start + int(moving[0]), start + int(moving[-1]) + 1
+
+
+def _segment_message(seg: dict) -> str:
+    span = f"{seg['start_s']:.3g}-{seg['stop_s']:.3g} s"
+    if seg["trimmed"]:
+        return (f"learned the rhythmic part {span}: {seg['trimmed_start_s']:.3g} s cut before it and "
+                f"{seg['trimmed_end_s']:.3g} s after it (rest, raising or lowering outside the rhythm; "
+                "trim=False learns every sample)")
+    if seg["reason"] == "ok":
+        return f"learned every sample ({span}): the whole signal is rhythmic"
+    return f"learned every sample ({span}): {seg['reason']}"
+
+
+def _learned_segment(data, t, x, opts):
+    """The part of the signals that rsl and the Fourier fit learn, and its record (the result's
+    ``options["segment"]``, kept in the pattern's provenance): the rhythmic part of sampled signals
+    (:func:`rhythmic_segment`) unless ``trim`` is off; a Demonstration that the loader made is
+    learned whole, as the loader's own trimming (``load_demonstration(trim=...)``) left it."""
+    from .demonstration import Demonstration
+
+    whole = {"start_s": float(t[0]), "stop_s": float(t[-1]), "trimmed_start_s": 0.0, "trimmed_end_s": 0.0,
+             "trimmed": False, "period": None, "strength": 0.0}
+    if isinstance(data, Demonstration) and "rhythm" in (data.cleaning or {}):
+        rhythm = data.cleaning.get("rhythm") or {}
+        seg = {**whole, "by": "load_demonstration",
+               "reason": f"trimmed by the loader, not again ({rhythm.get('reason') or 'no trimming record'})"}
+        seg["message"] = f"learned every sample ({seg['start_s']:.3g}-{seg['stop_s']:.3g} s): {seg['reason']}"
+        return t, x, seg
+    if not opts.trim:
+        seg = {**whole, "by": None, "reason": "not requested (trim=False)"}
+        seg["message"] = f"learned every sample ({seg['start_s']:.3g}-{seg['stop_s']:.3g} s): trim=False"
+        return t, x, seg
+    seg = {**rhythmic_segment(t, x, opts.band), "by": "learn"}
+    seg["message"] = _segment_message(seg)
+    if not seg["trimmed"]:
+        return t, x, seg
+    keep = (t >= seg["start_s"]) & (t <= seg["stop_s"])
+    return np.ascontiguousarray(t[keep]), np.ascontiguousarray(x[keep]), seg
 
 
 #: A repetition slower than the band is named in the refusal when it is this clear (combined

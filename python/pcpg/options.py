@@ -55,6 +55,18 @@ def _check_min_hand_repeat(options) -> None:
     _set(options, "min_hand_repeat", float(options.min_hand_repeat))
 
 
+_TRIM_HELP = ("learn only the rhythmic part of sampled signals: the rest, raise and lowering before and after "
+              "the rhythm are cut as pcpg.load_demonstration's trim cuts them (pcpg.learning.rhythmic_segment; "
+              "the kept part is reported as the result's options['segment']); a Demonstration from the loader "
+              "is not trimmed again, the loader's trim decided; False: learn every sample")
+
+
+def _check_trim(options) -> None:
+    if not isinstance(options.trim, (bool, np.bool_)):
+        raise LearningError(f"trim must be True or False, got {options.trim!r}")
+    _set(options, "trim", bool(options.trim))
+
+
 #: Integrators by name.
 INTEGRATORS = {"euler": _core.Integrator.EULER, "rk4": _core.Integrator.RK4}
 _INTEGRATOR_NAMES = {v: k for k, v in INTEGRATORS.items()}
@@ -222,11 +234,13 @@ class RslOptions(_Oscillators):
                                    "deterministic for a seed", "int", "N")
     gains: Gains = _option(Gains(), "learning gains (a Gains or a dict of gamma, mu, epsilon, eta, tau)")
     min_hand_repeat: float = _option(MIN_HAND_REPEAT, _HAND_HELP, "float", "X")
+    trim: bool = _option(True, _TRIM_HELP)
 
     def _check(self):
         super()._check()
         _set(self, "gains", Gains.coerce(self.gains))
         _check_min_hand_repeat(self)
+        _check_trim(self)
         for name in ("initial_oscillators", "max_oscillators"):
             _number(name, getattr(self, name), *LIMITS["oscillators"], integer=True)
         if self.max_oscillators < self.initial_oscillators:
@@ -323,9 +337,11 @@ class FourierOptions(_Options):
     min_periodicity: float = _option(
         _RSL.min_periodicity, "an estimated period must repeat at least this well (0 to 1)", "float", "X")
     min_hand_repeat: float = _option(MIN_HAND_REPEAT, _HAND_HELP, "float", "X")
+    trim: bool = _option(True, _TRIM_HELP)
 
     def _check(self):
         _check_min_hand_repeat(self)
+        _check_trim(self)
         _number("harmonics", self.harmonics, 1, 1000, integer=True)
         _set(self, "harmonics", int(self.harmonics))
         if self.period is not None:
