@@ -200,24 +200,10 @@ def atomic_directory(path: str | os.PathLike) -> Iterator[Path]:
 
     An existing ``path`` is replaced only when it is empty or an earlier pcpg output (it holds
     one of :data:`_OUTPUT_MARKERS`), never the current or the home directory."""
-    path = check_output_directory(path)
-    parent = path.parent if str(path.parent) else Path(".")
-    parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(dir=parent, prefix=f".{path.name}.", suffix=".part"))
-    try:
+    from ._files import atomic_directory as _atomic_directory  # errors name path, not the hidden folder
+
+    with _atomic_directory(check_output_directory(path)) as tmp:
         yield tmp
-        os.chmod(tmp, 0o777 & ~_umask())  # mkdtemp makes it private; give it the usual mode
-        old = None
-        if path.exists():
-            old = Path(tempfile.mkdtemp(dir=parent, prefix=f".{path.name}.", suffix=".old"))
-            os.rmdir(old)
-            os.replace(path, old)
-        os.replace(tmp, path)
-        if old is not None:
-            shutil.rmtree(old, ignore_errors=True)
-    finally:
-        if tmp.exists():
-            shutil.rmtree(tmp, ignore_errors=True)
 
 
 def _umask() -> int:
