@@ -13,8 +13,12 @@ and ``phi`` advances at the fundamental frequency ``w_0`` (rad/s).
 
 from __future__ import annotations
 
+import contextlib
 import json
+import math
+import numbers
 import os
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Mapping, NamedTuple, Sequence
@@ -26,11 +30,54 @@ from .errors import OptionError, PatternError, PatternFileError, one_line
 
 __all__ = ["Pattern", "PatternGenerator", "Trajectory", "Component", "Components", "MAX_PATTERN_BYTES"]
 
-#: Most values (steps x (3 channels + 2)) one :meth:`PatternGenerator.run` records (2 GiB of doubles).
-MAX_RUN_VALUES = 2**28
+#: Most values one call returns: :meth:`PatternGenerator.run` records steps x (3 channels + 2),
+#: :meth:`Pattern.evaluate` phases x channels (2 GiB of doubles). A longer request is refused
+#: before anything is allocated (run in chunks, evaluate in slices).
+MAX_OUTPUT_VALUES = 2**28
+MAX_RUN_VALUES = MAX_OUTPUT_VALUES
 
 #: Largest pattern file :meth:`Pattern.load` reads, in bytes (64 MiB; a learned pattern is a few kB).
 MAX_PATTERN_BYTES = 64 * 1024 * 1024
+
+#: Deepest nesting of a pattern's provenance (the core's limit, which every pattern file obeys).
+MAX_JSON_DEPTH = 512
+
+
+_JSON_STRING = re.compile(r'"(?:[^"\\]|\\.)*"')
+
+
+def _json_depth(text: str) -> int:
+    """How deeply the arrays and objects of the JSON ``text`` nest (counted without recursion, so
+    that any depth can be measured)."""
+    if "[" not in text and "{" not in text:
+        return 0
+    codes = np.frombuffer(_JSON_STRING.sub('""', text).encode("utf-8"), dtype=np.uint8)
+    step = np.zeros(codes.size, dtype=np.int64)
+    step[(codes == ord("[")) | (codes == ord("{"))] = 1
+    step[(codes == ord("]")) | (codes == ord("}"))] = -1
+    return int(np.cumsum(step).max(initial=0))
+
+
+def _check_provenance(text: str) -> None:
+    """PatternError when a provenance nests deeper than :data:`MAX_JSON_DEPTH` (the pattern
+    file's limit; Python would need that many levels of recursion to read it back)."""
+    depth = _json_depth(text)
+    if depth > MAX_JSON_DEPTH:
+        raise PatternError(f"provenance: nested {depth:,} levels deep; a pattern's provenance nests at most "
+                           f"{MAX_JSON_DEPTH} levels")
+
+
+def _channel_name(name) -> str:
+    """A channel name as the core stores it: non-empty text that can be written as UTF-8."""
+    name = str(name)
+    if not name:
+        raise ValueError("a channel name is empty")
+    try:
+        name.encode("utf-8")
+    except UnicodeEncodeError:
+        raise ValueError(f"channel name {name!r} is not valid Unicode text (a lone surrogate); "
+                         "a pattern file writes its names as UTF-8") from None
+    return name
 
 
 class Pattern:
@@ -44,6 +91,7 @@ class Pattern:
     def __init__(self, core: _core.Pattern):
         if not isinstance(core, _core.Pattern):
             raise TypeError("use Pattern.from_components, Pattern.load or pcpg.learn to make a Pattern")
+        _check_provenance(core.provenance)
         self._core = core
         chans = [core.channel(i) for i in range(core.channels)]
         self._names = tuple(c[0] for c in chans)
@@ -77,8 +125,13 @@ class Pattern:
         try:
             items = []
             for name, (offset, comps) in channels.items():
-                items.append((str(name), float(offset), [tuple(float(v) for v in k) for k in comps]))
-            text = json.dumps(dict(provenance or {}), allow_nan=False)
+                items.append((_channel_name(name), float(offset), [tuple(float(v) for v in k) for k in comps]))
+            try:
+                text = json.dumps(dict(provenance or {}), allow_nan=False)
+            except RecursionError:
+                raise ValueError(f"provenance: nested deeper than Python can write as JSON; a pattern's "
+                                 f"provenance nests at most {MAX_JSON_DEPTH} levels") from None
+            _check_provenance(text)
             core = _core.Pattern(float(fundamental), items, text)
         except (ValueError, TypeError, AttributeError, OverflowError) as exc:
             raise PatternError(f"invalid pattern: {one_line(exc, type(exc).__name__)}") from None
@@ -87,15 +140,17 @@ class Pattern:
     @classmethod
     def load(cls, path: str | os.PathLike) -> "Pattern":
         """Read a pattern file; :class:`~pcpg.errors.PatternFileError` names the file and field."""
-        from ._files import check_input_file
+        from ._files import check_input_file, input_path
 
-        path = os.fspath(path)
+        path = input_path(path, "Pattern.load")
         if not os.path.exists(path):
             raise PatternFileError(f"{path}: no such pattern file")
         # a FIFO would block and /dev/zero read until memory runs out: regular files of a bounded size
         check_input_file(path, "pattern", max_bytes=MAX_PATTERN_BYTES, error=PatternFileError)
         try:
             return cls(_core.Pattern.load(path))
+        except PatternError as exc:  # a provenance nested too deeply (kept as text by the core)
+            raise PatternFileError(f"{path}: {exc}") from None
         except _core.CoreError as exc:
             kind = file_kind(path)  # a recording or an inspect --json given as a pattern: say so
             if kind is not None:
@@ -114,6 +169,8 @@ class Pattern:
             raise PatternFileError(f"pattern: expected the JSON text of a pattern file, got {type(text).__name__}")
         try:
             return cls(_core.Pattern.from_json(text))
+        except PatternError as exc:
+            raise PatternFileError(f"pattern: {exc}") from None
         except ValueError as exc:
             raise PatternFileError(_version_message(str(exc), None, text)) from None
 
@@ -185,23 +242,55 @@ class Pattern:
         return json.loads(self._core.provenance)
 
     def evaluate(self, phase) -> np.ndarray:
-        """Q(phi) for phases in rad; shape ``np.shape(phase) + (C,)``."""
-        phase = np.asarray(phase, dtype=float)
+        """Q(phi) for phases in rad; shape ``np.shape(phase) + (C,)``.
+
+        Raises :class:`~pcpg.errors.PatternError` for a phase that is not finite and for more
+        than :data:`MAX_OUTPUT_VALUES` values in all (evaluate in slices); ``TypeError`` when
+        ``phase`` is not numbers."""
+        return self._evaluate(phase, "phase")
+
+    def _evaluate(self, phase, what: str) -> np.ndarray:
+        try:
+            phase = np.asarray(phase, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise TypeError(f"{what} must be numbers (a number or an array of them): {one_line(exc)}") from None
+        values = phase.size * self.n_channels
+        if values > MAX_OUTPUT_VALUES:  # checked before the copy and the core's output are allocated
+            raise PatternError(f"{what}: {phase.size:,} values x {self.n_channels} channels would return "
+                               f"{values * 8 / 2**30:.1f} GiB; at most {MAX_OUTPUT_VALUES * 8 / 2**30:.0f} GiB "
+                               "per call: evaluate in slices")
+        finite = np.isfinite(phase)
+        if not finite.all():
+            where = np.unravel_index(int(np.argmin(finite)), phase.shape) if phase.ndim else ()
+            at = f" at index {tuple(int(i) for i in where) if len(where) != 1 else int(where[0])}" if where else ""
+            raise PatternError(f"{what}{at} is {float(phase[where]) if where else float(phase)!r}: "
+                               "it must be finite (rad)")
         flat = np.ascontiguousarray(phase.reshape(-1))
         return self._core.evaluate(flat).reshape(phase.shape + (self.n_channels,))
 
     def sample(self, times, phase0: float = 0.0) -> np.ndarray:
-        """Q at times t (s) for phi = phase0 + w_0 t; shape ``np.shape(times) + (C,)``."""
-        return self.evaluate(phase0 + self.fundamental * np.asarray(times, dtype=float))
+        """Q at times t (s) for phi = phase0 + w_0 t; shape ``np.shape(times) + (C,)``
+        (errors as :meth:`evaluate`'s, naming ``times``)."""
+        try:
+            times = np.asarray(times, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise TypeError(f"times must be numbers (a number or an array of them): {one_line(exc)}") from None
+        with np.errstate(over="ignore", invalid="ignore"):
+            return self._evaluate(phase0 + self.fundamental * times, "times (as phases)")
 
     def _index(self, channel: int | str) -> int:
+        """The index of a channel given by name or index; PatternError naming it when there is
+        no such channel, TypeError when ``channel`` is neither a str nor an integer."""
         if isinstance(channel, str):
             try:
                 return self._names.index(channel)
             except ValueError:
-                raise KeyError(f"no channel {channel!r}; channels: {', '.join(self._names)}") from None
+                raise PatternError(f"channel {channel!r}: no such channel; channels: {', '.join(self._names)}") from None
+        if isinstance(channel, (bool, np.bool_)) or not isinstance(channel, numbers.Integral):
+            raise TypeError(f"channel must be a name (str) or an index (int), got {type(channel).__name__}")
         if not -self.n_channels <= channel < self.n_channels:
-            raise IndexError(f"channel index {channel} out of range for {self.n_channels} channels")
+            raise PatternError(f"channel {int(channel)}: no such channel index; the pattern has {self.n_channels} "
+                               f"channel{'s' if self.n_channels != 1 else ''} (0 .. {self.n_channels - 1})")
         return int(channel) % self.n_channels
 
     def __eq__(self, other) -> bool:
@@ -236,7 +325,7 @@ def file_kind(path) -> str | None:
     """Why the file at ``path`` is not a pattern, when it is something pcpg knows: a recording
     (``this is a recording (kinect), not a pattern (learn it first: pcpg learn FILE)``) or the
     output of ``pcpg inspect --json``; None otherwise (the pattern reader's message then stands)."""
-    from ._files import read_bytes
+    from ._files import loads_json, read_bytes
 
     try:
         data = read_bytes(path, "pattern", max_bytes=MAX_PATTERN_BYTES, error=PatternFileError)
@@ -244,12 +333,13 @@ def file_kind(path) -> str | None:
     except (PatternFileError, UnicodeDecodeError):
         return None
     try:
-        kind = _json_kind(json.loads(text))
+        doc = loads_json(text)  # a depth Python cannot parse is a ValueError here, never a RecursionError
+        kind = _json_kind(doc)
     except ValueError:
         kind = None
     else:
         if kind == "inspect":
-            described = json.loads(text).get("path")
+            described = doc.get("path")
             return ("this is the output of pcpg inspect --json (a description of a pattern, not a pattern); give "
                     "the pattern file itself" + (f", {described}" if isinstance(described, str) else ""))
         return None
@@ -267,11 +357,13 @@ def _version_message(message: str, path=None, text: str | None = None) -> str:
     """The core reads a version such as 1e30 (a JSON float) as "expected an integer": say what it is."""
     if "version: expected an integer" not in message:
         return message
+    from ._files import loads_json
+
     try:
         if text is None:
             with open(path, "rb") as fh:
                 text = fh.read(MAX_PATTERN_BYTES).decode("utf-8")
-        version = json.loads(text).get("version")
+        version = loads_json(text).get("version")
     except (OSError, ValueError, AttributeError):
         return message
     if isinstance(version, float) and version.is_integer() and version > 1:
@@ -327,6 +419,44 @@ class Trajectory:
 
         return _files.write_with(path, lambda fh: np.savetxt(fh, data, delimiter=",", header=",".join(header),
                                                              comments="", fmt="%.10g"))
+
+
+@contextlib.contextmanager
+def _core_errors(operation: str, error: type = OptionError):
+    """The one place a failed call into the core (``pcpg._core.CoreError``, a ValueError)
+    becomes a :class:`~pcpg.errors.PcpgError` (``error``) that says which call failed."""
+    try:
+        yield
+    except _core.CoreError as exc:
+        detail = getattr(exc, "detail", "") or str(exc)
+        raise error(f"{operation}: {one_line(detail, 'failed')}") from None
+
+
+def _finite_number(name: str, value, operation: str) -> float:
+    """``value`` as a finite float; TypeError when it is not a number, OptionError naming it when
+    it is not finite."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (numbers.Real, np.floating, np.integer)):
+        raise TypeError(f"{operation}: {name} must be a number, got {type(value).__name__}")
+    x = float(value)
+    if not math.isfinite(x):
+        raise OptionError(f"{operation}: {name} must be finite, got {value!r}")
+    return x
+
+
+def _step_count(n) -> int:
+    """A count of steps: a whole number >= 0 (``10`` or ``10.0``, never ``10.7``)."""
+    if isinstance(n, (bool, np.bool_)) or not isinstance(n, (numbers.Real, np.floating, np.integer)):
+        raise TypeError(f"n_steps must be a whole number of steps, got {type(n).__name__}")
+    if isinstance(n, (numbers.Integral, np.integer)):
+        count = int(n)
+    else:
+        x = float(n)
+        if not (math.isfinite(x) and x.is_integer()):
+            raise OptionError(f"n_steps must be a whole number of steps, got {n!r} (round it first)")
+        count = int(x)
+    if count < 0:
+        raise OptionError(f"n_steps must be >= 0, got {count}")
+    return count
 
 
 class PatternGenerator:
@@ -398,7 +528,14 @@ class PatternGenerator:
 
     def set_offset(self, offset) -> None:
         """Target offset added to the pattern's, scalar or shape (C,), channel units."""
-        offset = np.broadcast_to(np.asarray(offset, dtype=float), (self.pattern.n_channels,))
+        try:
+            offset = np.asarray(offset, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise TypeError(f"offset must be a number or one number per channel: {one_line(exc)}") from None
+        if offset.ndim and offset.shape != (self.pattern.n_channels,):
+            raise OptionError(f"offset needs one value per channel, shape ({self.pattern.n_channels},), got shape "
+                              f"{offset.shape}; nothing changed")
+        offset = np.broadcast_to(offset, (self.pattern.n_channels,))
         try:
             limit = _core.PatternGenerator.MAX_OFFSET
             self._per_channel(offset, self._core.set_offset, "offset", -limit, limit)
@@ -419,12 +556,22 @@ class PatternGenerator:
             setter(c, float(v))
 
     def perturb(self, phase: float = 0.0, radius: float = 0.0) -> None:
-        """Push the oscillator: phase += phase (rad), radius += radius (1 on the cycle)."""
-        self._core.perturb(float(phase), float(radius))
+        """Push the oscillator: phase += phase (rad), radius += radius (1 on the cycle; the
+        radius stays >= 0). Both must be finite (OptionError naming the argument otherwise)."""
+        phase = _finite_number("phase", phase, "perturb")
+        radius = _finite_number("radius", radius, "perturb")
+        with _core_errors("perturb"):
+            self._core.perturb(phase, radius)
 
     def reset(self, phase: float = 0.0, radius: float = 1.0) -> None:
-        """Back to (phase, radius) with neutral commands; radius < 1 starts softly."""
-        self._core.reset(float(phase), float(radius))
+        """Back to (phase, radius) with neutral commands; radius < 1 starts softly. ``phase``
+        finite, ``radius`` finite and >= 0 (OptionError naming the argument otherwise)."""
+        phase = _finite_number("phase", phase, "reset")
+        radius = _finite_number("radius", radius, "reset")
+        if radius < 0:
+            raise OptionError(f"reset: radius must be >= 0 (1 is on the cycle), got {radius!r}")
+        with _core_errors("reset"):
+            self._core.reset(phase, radius)
 
     def step(self, frequency_scale: float | None = None, amplitude_scale=None, offset=None) -> np.ndarray:
         """Apply any given commands, advance one dt, and return the position, shape (C,)."""
@@ -438,15 +585,19 @@ class PatternGenerator:
         return self._core.position
 
     def run(self, n_steps: int) -> Trajectory:
-        """Advance n_steps with the current commands; arrays of shape (n_steps, C)."""
-        n_steps = int(n_steps)
-        if n_steps < 0:
-            raise ValueError("n_steps must be >= 0")
+        """Advance n_steps with the current commands; arrays of shape (n_steps, C).
+
+        ``n_steps`` is a whole number >= 0 (an ``int``, or a float such as ``10.0`` that is
+        one); :class:`~pcpg.errors.OptionError` for a negative, fractional or too large count
+        (more than :data:`MAX_OUTPUT_VALUES` values: run in chunks), ``TypeError`` for what is not
+        a number."""
+        n_steps = _step_count(n_steps)
         values = n_steps * (3 * self.pattern.n_channels + 2)
         if values > MAX_RUN_VALUES:  # would end in bad_alloc / MemoryError
-            raise ValueError(f"run({n_steps}) would record {values * 8 / 2**30:.1f} GiB; at most "
-                             f"{MAX_RUN_VALUES * 8 / 2**30:.0f} GiB per call: run in chunks, or step()")
-        t, q, qd, qdd, phase = self._core.run(n_steps)
+            raise OptionError(f"n_steps: run({n_steps}) would record {values * 8 / 2**30:.1f} GiB; at most "
+                              f"{MAX_RUN_VALUES * 8 / 2**30:.0f} GiB per call: run in chunks, or step()")
+        with _core_errors("run"):
+            t, q, qd, qdd, phase = self._core.run(n_steps)
         return Trajectory(t, q, qd, qdd, phase, self.pattern.channel_names)
 
     @property
