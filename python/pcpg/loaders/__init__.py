@@ -29,7 +29,8 @@ from ..cleaning import (MAX_RATE, MIN_RATE, CleaningReport, bridge_from_partner,
 from ..demonstration import Demonstration
 from ..errors import DemonstrationError
 from ..retarget import clip_to_limits, labels_mirrored, mirror_angles, retarget_arms, _swap_sides
-from ._common import MIN_FRAMES, PointRecording, data_lines, decode_text, is_number, read_bytes, split_fields
+from ._common import (DETECT_BYTES, MAX_HEADER_CHARS, MIN_FRAMES, PointRecording, decode_head, decode_text, is_number,
+                      read_bytes, split_fields)
 from .bvh import read_bvh
 from .kinect import N_COLUMNS, parse_kinect_v1
 from .c3d import is_c3d, parse_c3d
@@ -51,22 +52,30 @@ _UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001}
 
 def detect_format(path, text: str | None = None) -> str:
     """Format name of ``path`` from its extension (``.bvh``, ``.c3d``), its first bytes (C3D) or
-    its first lines."""
+    its first lines.
+
+    Only the beginning of the file is read (:data:`~pcpg.loaders._common.DETECT_BYTES`, or that
+    much of ``text``), and only a first data line of at most
+    :data:`~pcpg.loaders._common.MAX_HEADER_CHARS` characters is looked at: a file of one huge
+    line is refused in a moment, not after reading and splitting all of it."""
     p = os.fspath(path)
     if p.lower().endswith(".bvh"):
         return "bvh"
     if text is None:
-        raw = read_bytes(p)
+        raw = read_bytes(p, DETECT_BYTES + 1)
         if _c3d_file(p, raw):
             return "c3d"
-        text = decode_text(raw, p)
-    if text.lstrip().startswith("{"):  # a pattern file, or inspect --json, given as a recording
-        import json
-
+        complete = len(raw) <= DETECT_BYTES
+        text = decode_head(raw[:DETECT_BYTES], p, complete)
+    else:
+        complete = len(text) <= DETECT_BYTES
+        text = text[:DETECT_BYTES]
+    if text.lstrip().startswith("{") and complete:  # a pattern file, or inspect --json, given as a recording
+        from .._files import loads_json
         from ..pattern import _json_kind
 
         try:
-            kind = _json_kind(json.loads(text))
+            kind = _json_kind(loads_json(text))
         except ValueError:
             kind = None
         if kind == "pattern":
@@ -75,7 +84,7 @@ def detect_format(path, text: str | None = None) -> str:
         if kind == "inspect":
             raise DemonstrationError("this is the output of pcpg inspect --json (a description of a pattern), "
                                      "not a recording", path=p)
-    first = next(data_lines(text), None)
+    first = _first_line(text, complete, p)
     if first is None:
         raise DemonstrationError("no data lines", path=p)
     ln, s = first
@@ -109,6 +118,25 @@ def detect_format(path, text: str | None = None) -> str:
     )
 
 
+def _first_line(text: str, complete: bool, path):
+    """(line number, stripped line) of the first data line of ``text`` (the beginning of a file,
+    the whole of it when ``complete``), or None when there is none; DemonstrationError when that
+    line is longer than :data:`MAX_HEADER_CHARS` or does not end within the beginning read."""
+    lines = text.splitlines(keepends=True)
+    for number, raw in enumerate(lines, start=1):
+        unended = number == len(lines) and not complete and raw == raw.rstrip("\r\n\x0b\x0c\x1c\x1d\x1e\x85\u2028\u2029")
+        if len(raw) > MAX_HEADER_CHARS or unended:
+            where = f"longer than {MAX_HEADER_CHARS // 1024} KiB" if len(raw) > MAX_HEADER_CHARS else \
+                f"not ended within the first {DETECT_BYTES // 2**20} MiB"
+            raise DemonstrationError(
+                f"cannot tell the format: this line is {where}, as no header or row of a recording pcpg "
+                f"reads is; pass format= (one of {', '.join(FORMATS)})", path=path, line=number)
+        s = raw.strip()
+        if s and not s.startswith("#"):
+            return number, s
+    return None
+
+
 def _c3d_file(path: str, raw: bytes) -> bool:
     """A C3D file: by its extension or its first bytes."""
     return path.lower().endswith(".c3d") or is_c3d(raw)
@@ -127,23 +155,31 @@ def _format_name(format, path):
 
 def _read(path, format):
     """``(format, text, raw)`` of a recording: its text for the text formats, its bytes for C3D,
-    neither for BVH (read by its own reader). C3D is told by its extension or first bytes."""
+    neither for BVH (read by its own reader). C3D is told by its extension or first bytes. The
+    format is detected from the file's beginning before the whole file is read."""
     f = _format_name(format, path)
     if f == "bvh":
         return "bvh", None, None
+    detected = f is None
+    if detected:
+        f = detect_format(path)
+        if f == "bvh":
+            return "bvh", None, None
     raw = read_bytes(path)
-    if f == "c3d" or (f is None and _c3d_file(path, raw)):
+    if f == "c3d":
         return "c3d", None, raw
-    if is_c3d(raw) and b"\x00" in raw[:512]:
+    if not detected and is_c3d(raw) and b"\x00" in raw[:512]:
         raise DemonstrationError(f"this is a C3D file (binary), not {f} text; format='c3d' (--format c3d) reads it",
                                  path=path)
     text = decode_text(raw, path)
-    return f or detect_format(path, text), text, None
+    return f, text, None
 
 
 def load_points(path, format=None, *, frame_rate=None, joint_map=None, time_units=None, units=None, up_axis=None) -> PointRecording:
     """Read a position recording (any format but ``"angles"``) without cleaning or retargeting."""
-    p = os.fspath(path)
+    from .._files import input_path
+
+    p = input_path(path, "load_points")
     _check_joint_map(joint_map, p)
     fmt, text, raw = _read(p, format)
     if fmt == "bvh":
@@ -271,8 +307,12 @@ def load_demonstration(
     DemonstrationError
         For every problem with the file or the options; the message names the file and, where it
         applies, the line.
+    TypeError
+        ``path`` is not a file name (None, a number).
     """
-    p = os.fspath(path)
+    from .._files import input_path
+
+    p = input_path(path, "load_demonstration")
     for name, value, allow_none in (
         ("frame_rate", frame_rate, True),
         ("resample_rate", resample_rate, True),
@@ -286,8 +326,9 @@ def load_demonstration(
             raise DemonstrationError(f"{name} must be a positive number, got {value!r}", path=p)
         if name in ("frame_rate", "resample_rate") and not MIN_RATE <= value <= MAX_RATE:
             raise DemonstrationError(f"{name} must lie in [{MIN_RATE:g}, {MAX_RATE:g}] Hz, got {value!r}", path=p)
-    if not isinstance(min_confidence, (int, float, np.number)) or not 0.0 <= min_confidence <= 1.0:
-        raise DemonstrationError(f"min_confidence must lie in [0, 1], got {min_confidence!r}", path=p)
+    if isinstance(min_confidence, (bool, np.bool_)) or not isinstance(min_confidence, (int, float, np.number)) \
+            or not 0.0 <= min_confidence <= 1.0:
+        raise DemonstrationError(f"min_confidence must be a number in [0, 1], got {min_confidence!r}", path=p)
     if arms not in ("both", "left", "right"):
         raise DemonstrationError(f"arms must be 'both', 'left' or 'right', got {arms!r}", path=p)
     if units is not None and units not in _UNITS:

@@ -11,7 +11,8 @@ import numpy as np
 
 from ..errors import DemonstrationError
 
-__all__ = ["PointRecording", "read_text", "parse_floats", "split_fields", "MIN_FRAMES", "MAX_ABS_VALUE"]
+__all__ = ["PointRecording", "read_text", "read_bytes", "decode_text", "decode_head", "parse_floats", "split_fields",
+           "MIN_FRAMES", "MAX_ABS_VALUE", "DETECT_BYTES", "MAX_HEADER_CHARS"]
 
 MIN_FRAMES = 10
 """Fewest frames a recording must hold (before and after cleaning)."""
@@ -59,14 +60,25 @@ def read_text(path) -> str:
     return decode_text(read_bytes(p), p)
 
 
-def read_bytes(path) -> bytes:
-    """Bytes of ``path``; DemonstrationError for a missing, unreadable or too large file, or one
-    that is not a regular file."""
+#: Bytes of a recording's beginning that format detection reads (1 MiB): the format shows in the
+#: first bytes (C3D), in a JSON document's opening, or in the first data line.
+DETECT_BYTES = 1024 * 1024
+
+#: Longest first data line format detection looks at (characters): a header of a format pcpg
+#: reads (80 Kinect columns, a marker table of a thousand names) is well within 64 KiB.
+MAX_HEADER_CHARS = 64 * 1024
+
+
+def read_bytes(path, limit: int | None = None) -> bytes:
+    """Bytes of ``path`` (the first ``limit`` of them when given); DemonstrationError for a
+    missing, unreadable or too large file, or one that is not a regular file."""
     from .._files import MAX_INPUT_BYTES, file_kind
 
     p = os.fspath(path)
-    if not os.path.exists(p):
+    if not os.path.lexists(p):
         raise DemonstrationError("file not found", path=p)
+    if not os.path.exists(p):
+        raise DemonstrationError(f"is a symbolic link to a missing file ({os.readlink(p)})", path=p)
     if os.path.isdir(p):
         raise DemonstrationError("is a directory, not a recording", path=p)
     try:
@@ -79,14 +91,31 @@ def read_bytes(path) -> bytes:
     if st.st_size > MAX_INPUT_BYTES:
         raise DemonstrationError(f"{st.st_size / 2**20:.0f} MiB is larger than the {MAX_INPUT_BYTES // 2**20} MiB "
                                  "a recording may have", path=p)
+    want = MAX_INPUT_BYTES + 1 if limit is None else min(int(limit), MAX_INPUT_BYTES + 1)
     try:
         with open(p, "rb") as fh:
-            raw = fh.read(MAX_INPUT_BYTES + 1)
+            raw = fh.read(want)
     except OSError as exc:
         raise DemonstrationError(f"cannot read file ({exc.strerror})", path=p) from None
     if len(raw) > MAX_INPUT_BYTES:
         raise DemonstrationError(f"larger than the {MAX_INPUT_BYTES // 2**20} MiB a recording may have", path=p)
     return raw
+
+
+def decode_head(raw: bytes, path, complete: bool) -> str:
+    """The text of a recording's first bytes ``raw`` (``complete``: they are the whole file), as
+    :func:`decode_text` reads it; a character cut at the end of an incomplete head is left out."""
+    if complete:
+        return decode_text(raw, path)
+    if b"\x00" in raw:
+        return decode_text(raw, path)  # the message about binary data
+    try:
+        raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        if exc.start < len(raw) - 3:  # not just a character cut by the end of the head
+            return decode_text(raw, path)
+        raw = raw[: exc.start]
+    return decode_text(raw, path) if raw.strip() else ""
 
 
 def decode_text(raw: bytes, path) -> str:
