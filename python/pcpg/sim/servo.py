@@ -29,12 +29,30 @@ import numpy as np
 __all__ = ["ServoGains", "ComputedTorqueServo"]
 
 
+#: Bounds of :class:`ServoGains`: natural frequency in (0, 100] Hz (NAO's joints: a few Hz to
+#: about 10), damping ratio in (0, 10].
+MAX_NATURAL_FREQUENCY, MAX_DAMPING = 100.0, 10.0
+
+
 @dataclass(frozen=True)
 class ServoGains:
-    """Closed-loop natural frequency ``natural_frequency`` (Hz) and damping ratio ``damping``."""
+    """Closed-loop natural frequency ``natural_frequency`` (Hz, in (0, 100]) and damping ratio
+    ``damping`` (in (0, 10]); anything else raises :class:`~pcpg.errors.SimulationError` naming
+    the field (a negative frequency would make the loop push the arm away from its command)."""
 
     natural_frequency: float = 6.0
     damping: float = 1.0
+
+    def __post_init__(self):
+        from ..errors import SimulationError
+
+        for name, high in (("natural_frequency", MAX_NATURAL_FREQUENCY), ("damping", MAX_DAMPING)):
+            value = getattr(self, name)
+            if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+                raise TypeError(f"ServoGains {name} must be a number, got {type(value).__name__}")
+            if not (np.isfinite(value) and 0.0 < value <= high):
+                raise SimulationError(f"ServoGains {name} must be in (0, {high:g}], got {value!r}")
+            object.__setattr__(self, name, float(value))
 
     @property
     def kp(self) -> float:

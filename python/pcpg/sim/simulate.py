@@ -226,6 +226,14 @@ MAX_STRIKE_DEPTH = 0.1
 MAX_WARMUP = 60.0
 #: Largest external force (N) and push duration (s) of a perturbation.
 MAX_FORCE, MAX_PUSH = 1000.0, 10.0
+#: Longest period (s) of the played cycle (the pattern's period / speed). The checks around a
+#: simulation (the pre-flight sweep, placing the pad, the metrics per cycle) look at a whole
+#: cycle, sampled by time; a slower pattern (the learner's band ends at 6.7 s) is refused before
+#: anything is sized by its period.
+MAX_PERIOD = 60.0
+#: Largest commanded joint angle (rad, absolute) a pattern may reach over its cycle at the
+#: requested amplitude; the held joints obey the same bound (``hold``).
+MAX_ANGLE = 2 * math.pi
 #: A joint angle (rad) or velocity (rad/s) beyond these means the physics diverged.
 DIVERGED_ANGLE, DIVERGED_VELOCITY = 4 * math.pi, 1e4
 
@@ -259,6 +267,63 @@ def _check_impulse(p) -> None:
         point = np.asarray(p.point, dtype=float)
         if point.shape != (3,) or not np.all(np.isfinite(point)) or np.max(np.abs(point)) > 1.0:
             raise SimulationError(f"perturbation point must be three finite numbers within 1 m, got {p.point!r}")
+
+
+def _impulse(perturbation):
+    """``perturbation`` as an :class:`Impulse` (or None); SimulationError naming a field it does not have."""
+    if isinstance(perturbation, dict):
+        fields = tuple(Impulse.__dataclass_fields__)
+        unknown = [k for k in perturbation if k not in fields]
+        if unknown:
+            raise SimulationError(f"perturbation: unknown field{'s' if len(unknown) > 1 else ''} "
+                                  f"{', '.join(map(repr, unknown))}; an Impulse has {', '.join(fields)}")
+        perturbation = Impulse(**perturbation)
+    if perturbation is not None and not isinstance(perturbation, Impulse):
+        raise SimulationError(f"perturbation must be an Impulse, a dict of its fields, or None, "
+                              f"got {type(perturbation).__name__}")
+    return perturbation
+
+
+def _gains(gains):
+    """``gains`` as a :class:`ServoGains` (or None for the default); a dict gives its fields."""
+    from .servo import ServoGains
+
+    if isinstance(gains, dict):
+        fields = tuple(ServoGains.__dataclass_fields__)
+        unknown = [k for k in gains if k not in fields]
+        if unknown:
+            raise SimulationError(f"gains: unknown field{'s' if len(unknown) > 1 else ''} "
+                                  f"{', '.join(map(repr, unknown))}; ServoGains has {', '.join(fields)}")
+        try:
+            gains = ServoGains(**gains)
+        except TypeError as exc:
+            raise SimulationError(f"gains: {exc}") from None
+    if gains is not None and not isinstance(gains, ServoGains):
+        raise SimulationError(f"gains must be a ServoGains, a dict of its fields, or None, got {type(gains).__name__}")
+    return gains
+
+
+def _check_path(pattern, amplitude, speed, index, samples=360):
+    """SimulationError unless the pattern's commanded path over a cycle (at ``amplitude``) stays
+    finite and within :data:`MAX_ANGLE`, with finite velocities and accelerations at ``speed``:
+    a joint commanded to 1e308 rad cannot be tracked, and its errors would not be numbers."""
+    phases = np.linspace(0.0, 2 * math.pi, samples, endpoint=False)
+    with np.errstate(over="ignore", invalid="ignore"):
+        q, dq, ddq = _m.pattern_path(pattern, phases, amplitude)
+        w = pattern.fundamental * speed
+        finite = np.isfinite(q) & np.isfinite(w * dq) & np.isfinite(w * w * ddq)
+    bad = ~finite | (np.abs(np.where(finite, q, 0.0)) > MAX_ANGLE)
+    if bad.any():
+        c = int(np.flatnonzero(bad.any(axis=0))[0])
+        name = pattern.channel_names[c]
+        peak = float(np.max(np.abs(q[:, c]))) if np.all(np.isfinite(q[:, c])) else float("inf")
+        amp = float(np.broadcast_to(np.asarray(amplitude, float), (pattern.n_channels,))[c])
+        what = (f"is commanded to {peak:.4g} rad" if not peak <= MAX_ANGLE else
+                f"has a velocity or acceleration that is not finite at speed x{speed:g}")
+        raise SimulationError(
+            f"the pattern's channel {name} {what} (offset {float(pattern.offsets[c]):.4g} rad, amplitude x{amp:g}): "
+            f"the simulator plays joint angles that are finite and within +-{MAX_ANGLE:.4g} rad, with finite "
+            "velocities and accelerations")
 
 
 def _check_diverged(q, qd, tau) -> None:
@@ -524,8 +589,8 @@ def hold_pose(pose, duration, dt=0.001, gains=None, clip_commands=True, drumstic
     :class:`SimulationResult` whose metrics hold the tracking errors, saturation and
     joint-limit contacts.
     """
-    if isinstance(perturbation, dict):
-        perturbation = Impulse(**perturbation)
+    perturbation = _impulse(perturbation)
+    gains = _gains(gains)
     target = dict(DEFAULT_POSE)
     target.update(pose)
     unknown = [j for j in target if j not in JOINTS]
@@ -653,13 +718,17 @@ def simulate(pattern, duration, scene=None, speed=1.0, amplitude=1.0, dt=0.001,
         raise SimulationError(
             f"speed x{speed:g}: the highest harmonic ({w_max:.4g} rad/s) is too fast for dt = {dt:g} s "
             f"(needs w dt <= 1); lower the speed or dt")
+    played = pattern.period / speed
+    if not played <= MAX_PERIOD:
+        raise SimulationError(
+            f"the played cycle lasts {played:.4g} s (the pattern's period {pattern.period:.4g} s at speed x{speed:g}); "
+            f"the simulator plays cycles of at most {MAX_PERIOD:g} s: raise the speed or give a faster pattern")
     if scene not in (None, "drum"):
         raise SimulationError(f"scene must be None or 'drum', got {scene!r}")
-    if isinstance(perturbation, dict):
-        perturbation = Impulse(**perturbation)
-    if perturbation is not None and not isinstance(perturbation, Impulse):
-        raise SimulationError("perturbation must be an Impulse, a dict of its fields, or None")
+    perturbation = _impulse(perturbation)
+    gains = _gains(gains)
     index = _channel_index(pattern)
+    _check_path(pattern, amplitude, speed, index)
     if drumsticks is None:
         drumsticks = scene == "drum"
     if scene == "drum" and not drumsticks:
