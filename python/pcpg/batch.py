@@ -286,8 +286,8 @@ def _find(directory: Path, output_dir: Path, pattern: str | None) -> tuple[list[
     out = output_dir.resolve()
     found, ignored = [], []
     for p in sorted(directory.glob(pattern or "**/*")):
-        if not p.is_file():
-            continue
+        if p.is_dir():  # folders are searched; everything else is a recording or ignored, and listed:
+            continue    # a FIFO, a device or a broken link among the recordings fails with its reason
         rel = p.relative_to(directory)
         if any(part.startswith(".") for part in rel.parts):
             continue
@@ -323,9 +323,11 @@ def _options_key(load_options: dict, learn_options: dict) -> str:
 
 
 def _read_json(path: Path) -> Any:
+    from ._files import loads_json
+
     try:
-        return json.loads(path.read_text())
-    except (OSError, ValueError):
+        return loads_json(path.read_text())
+    except (OSError, ValueError):  # a UnicodeDecodeError and JSON too deep to read included
         return None
 
 
@@ -414,6 +416,13 @@ def _client(workers: int | None, scheduler: str | None):
         yield client, n, "local"
 
 
+def max_workers() -> int:
+    """The most worker processes a local cluster may have: the number of CPUs. Each worker is a
+    process of its own that learns one recording at a time on one CPU; more would only share the
+    CPUs and the memory (and start slowly)."""
+    return max(1, os.cpu_count() or 1)
+
+
 #: Default of ``timeout`` (seconds per recording): a ten-minute recording at 30 fps learns in well
 #: under a minute; a recording that needs ten times more is reported as failed.
 DEFAULT_TIMEOUT = 600.0
@@ -488,8 +497,8 @@ def learn_batch(directory, output_dir, *, method: str | None = None, options: An
         folder must be empty or hold the manifest of an earlier batch (which is resumed), and
         must not be or contain ``directory``.
     workers : int, optional
-        Worker processes of the local cluster (default: the number of CPUs, at most 8). Ignored
-        with ``scheduler``.
+        Worker processes of the local cluster, from 1 to the number of CPUs (:func:`max_workers`;
+        default: the number of CPUs, at most 8). Ignored with ``scheduler``, checked all the same.
     scheduler : str, optional
         Address of a running Dask scheduler (``tcp://host:8786``) to use instead of a local cluster.
     pattern : str, optional
@@ -516,6 +525,10 @@ def learn_batch(directory, output_dir, *, method: str | None = None, options: An
     ------
     BatchError
         The folders overlap, the output folder holds other files, or no recording was found.
+    PcpgError
+        ``directory`` is missing or not a folder, ``workers`` or ``timeout`` is out of range.
+    TypeError
+        ``workers`` is not a whole number, ``progress`` neither a bool, None nor a stream.
 
     Notes
     -----
@@ -535,7 +548,22 @@ def learn_batch(directory, output_dir, *, method: str | None = None, options: An
 
     learn_options = resolve_options(method, options).to_dict()  # a wrong option fails before any work
     if not directory.is_dir():
+        if os.path.lexists(directory):
+            from ._files import file_kind
+
+            raise PcpgError(f"{directory}: is {file_kind(os.lstat(directory).st_mode)}, not a folder of recordings "
+                            "(pcpg learn reads a single recording)")
         raise PcpgError(f"{directory}: no such directory")
+    if workers is not None:
+        limit = max_workers()
+        if isinstance(workers, bool) or not isinstance(workers, int) and not hasattr(workers, "__index__"):
+            raise TypeError(f"workers must be a whole number of worker processes, got {type(workers).__name__}")
+        if not 1 <= int(workers) <= limit:
+            raise PcpgError(f"workers must be from 1 to {limit} (the number of CPUs here: each worker is a process "
+                            f"that learns one recording at a time on a CPU), got {int(workers)}")
+        workers = int(workers)
+    if not (progress is None or isinstance(progress, bool) or callable(getattr(progress, "write", None))):
+        raise TypeError(f"progress must be True, False, None or a stream with write(), got {type(progress).__name__}")
     check_output_folder(directory, output_dir)
     if timeout is not None:
         timeout = _number(timeout)
