@@ -1,11 +1,11 @@
 """Play a learned pattern and change its speed and amplitude while it runs.
 
-    python examples/02_modulate_playback.py -o out/
+    python examples/01_playback.py -o out/
 
-The PatternGenerator runs the pattern as a limit cycle at 1 kHz. Halfway through we ask for 1.5x
-the speed, later for half the amplitude, and then we knock the oscillator off its cycle: the
-outputs follow the commands smoothly and return to the cycle by themselves. Saves
-``modulation.png`` into the output directory.
+The PatternGenerator runs the pattern as a limit cycle at 1 kHz for 12 s. At 3 s it is asked for
+1.5x the speed, at 6 s for half the amplitude, and at 9 s the oscillator is knocked off its cycle:
+the outputs follow the commands smoothly and return to the cycle by themselves. Saves
+``modulation.png`` into the output directory. The C++ mirror is examples/cpp/01_playback.cpp.
 """
 
 import argparse

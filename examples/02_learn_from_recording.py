@@ -1,11 +1,12 @@
 """Learn a rhythmic pattern from a recording and save it.
 
-    python examples/01_learn_from_recording.py                 # the built-in drumming demonstration
-    python examples/01_learn_from_recording.py wave.txt -o out/ --arms right
+    python examples/02_learn_from_recording.py                 # the built-in drumming demonstration
+    python examples/02_learn_from_recording.py wave.txt -o out/ --arms right
 
 Loads the recording as NAO joint angles (cleaned and retargeted), learns it with repeated
 suggestion learning, prints what every round did, and writes ``pattern.json`` into the output
-directory.
+directory. The C++ mirror, learning from sampled joint angles without the loaders, is
+examples/cpp/02_learn_from_signal.cpp.
 """
 
 import argparse

@@ -1,6 +1,6 @@
 """Run a learned drumming pattern on the simulated NAO (DART) and save what happened.
 
-    python examples/03_simulate.py -o out/
+    python examples/04_simulate.py -o out/
 
 Learns the built-in drumming demonstration (or loads ``--pattern``), plays it on NAO's arms with
 drumsticks and a drum pad for a few seconds at 1 kHz, prints the tracking and drum metrics and

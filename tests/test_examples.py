@@ -1,4 +1,6 @@
-"""The numbered Python examples run, quickly, and write what they promise."""
+"""The numbered examples run, quickly, and write what they promise; a number means the same topic
+in Python (examples/*.py) and C++ (examples/cpp/*.cpp). The C++ examples run under ctest
+(tests/cpp/run.sh) and against the installed package (examples/cpp/run_installed.sh)."""
 
 from __future__ import annotations
 
@@ -17,15 +19,40 @@ def run_example(name, *args, timeout=120):
                           timeout=timeout, env={**os.environ, "MPLBACKEND": "Agg"})
 
 
-def test_the_examples_are_numbered():
-    names = sorted(p.name for p in EXAMPLES.glob("*.py"))
-    assert names[:3] == ["01_learn_from_recording.py", "02_modulate_playback.py", "03_simulate.py"]
-    for n in names:
-        assert n[:2].isdigit() and n[2] == "_"
+#: Each number's topic and its example in each language (None: that language has none). Python
+#: has no online learner in its public API (pcpg.learn learns a whole recording) and C++ no
+#: simulator, so 03 is C++ only and 04 Python only.
+TOPICS = {
+    "01": ("playback", "01_playback.py", "01_playback.cpp"),
+    "02": ("learning a pattern (repeated suggestion learning)", "02_learn_from_recording.py", "02_learn_from_signal.cpp"),
+    "03": ("online learning", None, "03_online_learning.cpp"),
+    "04": ("simulation", "04_simulate.py", None),
+}
 
 
-def test_01_learn_from_the_builtin_demonstration(tmp_path):
-    r = run_example("01_learn_from_recording.py", "-o", tmp_path)
+def test_the_examples_are_numbered_alike_in_both_languages():
+    python = sorted(p.name for p in EXAMPLES.glob("*.py"))
+    cpp = sorted(p.name for p in (EXAMPLES / "cpp").glob("*.cpp"))
+    assert python == sorted(py for _, py, _ in TOPICS.values() if py)
+    assert cpp == sorted(c for _, _, c in TOPICS.values() if c)
+    for number, (_, py, c) in TOPICS.items():
+        for name in (py, c):
+            assert name is None or name.startswith(number + "_"), (number, name)
+
+
+def test_every_cpp_example_is_built_tested_and_run_against_the_installed_package():
+    cmake = (EXAMPLES / "cpp" / "CMakeLists.txt").read_text()
+    installed = (EXAMPLES / "cpp" / "run_installed.sh").read_text()
+    for _, _, c in TOPICS.values():
+        if c:
+            stem = c[:-len(".cpp")]
+            assert f" {stem}" in cmake.split("foreach(example", 1)[1].split(")", 1)[0], stem
+            assert f"add_test(NAME example.{stem} " in cmake, stem
+            assert f'"$work/examples/{stem}"' in installed, stem
+
+
+def test_02_learn_from_the_builtin_demonstration(tmp_path):
+    r = run_example("02_learn_from_recording.py", "-o", tmp_path)
     assert r.returncode == 0, r.stderr
     import pcpg
 
@@ -34,12 +61,12 @@ def test_01_learn_from_the_builtin_demonstration(tmp_path):
     assert "round 0" in r.stdout and "frequency error" in r.stdout
 
 
-def test_01_learn_from_a_recording_given_on_the_command_line(tmp_path):
+def test_02_learn_from_a_recording_given_on_the_command_line(tmp_path):
     from pcpg.builtin_demo import write_default_recording
 
     rec = tmp_path / "take.kinect.txt"
     meta = write_default_recording(rec, seed=5)
-    r = run_example("01_learn_from_recording.py", rec, "--arms", "right", "-o", tmp_path / "out")
+    r = run_example("02_learn_from_recording.py", rec, "--arms", "right", "-o", tmp_path / "out")
     assert r.returncode == 0, r.stderr
     import pcpg
 
@@ -48,8 +75,8 @@ def test_01_learn_from_a_recording_given_on_the_command_line(tmp_path):
     assert abs(p.frequency_hz - meta["frequency_hz"]) / meta["frequency_hz"] < 0.03
 
 
-def test_02_modulate_playback(tmp_path):
-    r = run_example("02_modulate_playback.py", "-o", tmp_path)
+def test_01_playback(tmp_path):
+    r = run_example("01_playback.py", "-o", tmp_path)
     assert r.returncode == 0, r.stderr
     png = tmp_path / "modulation.png"
     assert png.stat().st_size > 20_000
@@ -60,15 +87,15 @@ def test_02_modulate_playback(tmp_path):
 
 
 @needs_dart
-def test_03_simulate(tmp_path):
-    r = run_example("03_simulate.py", "-o", tmp_path, "--duration", "2")
+def test_04_simulate(tmp_path):
+    r = run_example("04_simulate.py", "-o", tmp_path, "--duration", "2")
     assert r.returncode == 0, r.stderr
     for f in ("metrics.json", "robot.gif", "tracking.png", "trajectories.csv"):
         assert (tmp_path / "simulation" / f).stat().st_size > 1000, f
     assert "drum:" in r.stdout
 
 
-def test_01_on_a_recording_without_rhythm_ends_with_the_reason_not_a_traceback(tmp_path):
+def test_02_on_a_recording_without_rhythm_ends_with_the_reason_not_a_traceback(tmp_path):
     import numpy as np
 
     t = np.arange(0, 6, 1 / 30)
@@ -76,7 +103,7 @@ def test_01_on_a_recording_without_rhythm_ends_with_the_reason_not_a_traceback(t
     rec = tmp_path / "raise.csv"
     rec.write_text("time,LShoulderPitch,LElbowRoll\n" + "\n".join(
         f"{a:.4f},{b:.5f},{-0.5 - 0.2 * b:.5f}" for a, b in zip(t, raise_once)) + "\n")
-    r = run_example("01_learn_from_recording.py", rec, "-o", tmp_path / "out")
+    r = run_example("02_learn_from_recording.py", rec, "-o", tmp_path / "out")
     assert r.returncode == 1
     assert "Traceback" not in r.stderr
     assert r.stderr.startswith(f"nothing learned: {rec}: ")  # the learner's reason, naming the file

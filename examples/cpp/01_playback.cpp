@@ -8,6 +8,8 @@
 // prints the joint commands now and then and, at the end, the mean, 99th percentile and worst
 // time of one control step (commands + generator step).
 //
+// The Python mirror is examples/01_playback.py.
+//
 // Real-time shape: everything that allocates (loading the file, the generator, the timing
 // buffer) happens before the loop; inside it only allocation-free calls are made.
 #include <algorithm>

@@ -1,6 +1,6 @@
-// 02_online_learning: learn a live rhythmic signal sample by sample, then play it back.
+// 03_online_learning: learn a live rhythmic signal sample by sample, then play it back.
 //
-//   02_online_learning
+//   03_online_learning
 //
 // A "sensor" delivers a joint angle at 1 kHz: q(t) = 0.3 + 0.5 sin(w t) + 0.2 sin(2 w t + 0.7)
 // rad with w = 2 pi 0.8 rad/s. The example
@@ -94,7 +94,7 @@ int main() {
 
   // 4. Freeze into a Pattern and play it in a generator of fixed capacity.
   const auto pattern = std::make_shared<const pcpg::Pattern>(
-      pcpg::make_pattern(learner, {"RShoulderPitch"}, R"({"source": "examples/cpp/02_online_learning.cpp"})", 1e-3));
+      pcpg::make_pattern(learner, {"RShoulderPitch"}, R"({"source": "examples/cpp/03_online_learning.cpp"})", 1e-3));
   const pcpg::Channel& ch = pattern->channel(0);
   std::printf("pattern: %.5f Hz, offset %.4f rad, components:", pattern->fundamental() / (2.0 * kPi), ch.offset);
   for (const auto& c : ch.components) std::printf("  k=%d a=%.4f phase=%+.4f", c.harmonic, c.amplitude, c.phase);

@@ -13,10 +13,19 @@ if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
   message(STATUS "pcpg examples: pcpg ${pcpg_VERSION} from ${pcpg_DIR}")
 endif()
 
-foreach(example 01_playback 02_online_learning)
+# The numbers are shared with the Python examples (examples/*.py): the same number is the same
+# topic in both languages (01 playback, 02 learning from a signal; 03 online learning is C++ only).
+foreach(example 01_playback 02_learn_from_signal 03_online_learning)
   add_executable(${example} ${example}.cpp)
   target_link_libraries(${example} PRIVATE pcpg::pcpg)
   if(TARGET pcpg_options)  # in the tree: the project's warnings
     target_link_libraries(${example} PRIVATE pcpg_options)
   endif()
 endforeach()
+
+# In the tree with the tests on (tests/cpp/run.sh), ctest runs every example once.
+if(PCPG_BUILD_TESTS)
+  add_test(NAME example.01_playback COMMAND 01_playback - 1)
+  add_test(NAME example.02_learn_from_signal COMMAND 02_learn_from_signal)
+  add_test(NAME example.03_online_learning COMMAND 03_online_learning)
+endif()

@@ -4,7 +4,8 @@
 #   1. configure, build and install the core (-DPCPG_BUILD_PYTHON=OFF) into a temporary prefix,
 #   2. configure examples/cpp as a standalone project with find_package(pcpg CONFIG REQUIRED)
 #      and only that prefix on CMAKE_PREFIX_PATH (the source and build trees of pcpg are not seen),
-#   3. run both examples (01 with the built-in pattern and with a pattern file written by C++).
+#   3. run the examples (01 with the built-in pattern, with a pattern file written by C++, with the
+#      pattern 02 learned, and with one saved by Python when pcpg is importable).
 #
 # Needs cmake, a C++17 compiler, Eigen 3 and nlohmann_json (Debian: libeigen3-dev,
 # nlohmann-json3-dev). Environment: PCPG_JOBS (default 2), PCPG_KEEP=1 keeps the temp dir.
@@ -41,8 +42,12 @@ cmake --build "$work/examples" -j "$jobs"
 
 echo "== run 01_playback (built-in pattern)"
 "$work/examples/01_playback" - 3
-echo "== run 02_online_learning"
-"$work/examples/02_online_learning"
+echo "== run 02_learn_from_signal"
+"$work/examples/02_learn_from_signal" "$work/learned.json"
+echo "== run 01_playback $work/learned.json (learned by 02)"
+"$work/examples/01_playback" "$work/learned.json" 1
+echo "== run 03_online_learning"
+"$work/examples/03_online_learning"
 
 # A pattern file written by the installed library, played by 01_playback.
 cat >"$work/write_pattern.cpp" <<'CPP'
@@ -72,7 +77,7 @@ echo "== run 01_playback $work/arms.json"
 
 # A pattern saved by Python (train in Python, execute in C++), when the pcpg package is importable.
 python="${PCPG_PYTHON:-python3}"
-ran=3
+ran=5
 if "$python" -c "import pcpg" 2>/dev/null; then
   "$python" - "$work/from_python.json" <<'PY'
 import math, sys
@@ -85,7 +90,7 @@ pcpg.Pattern.from_components(
 PY
   echo "== run 01_playback $work/from_python.json (saved by Python)"
   "$work/examples/01_playback" "$work/from_python.json" 1
-  ran=4
+  ran=6
 else
   echo "(pcpg not importable by $python: the Python-saved pattern is skipped)"
 fi
