@@ -127,7 +127,8 @@ def run_recordings(quick):
             names = [n for n, m in zip(demo.joint_names, moving) if m]
             angles = demo.angles[:, moving]
             start = time.perf_counter()
-            result = pcpg.learn(demo.time, angles, names)
+            # the loader trimmed the recording: its angles are learned whole, not trimmed twice
+            result = pcpg.learn(demo.time, angles, names, options={"trim": False})
             row.update(status="ok", wall_time=time.perf_counter() - start, channels=len(names),
                        fundamental_hz=result.pattern.frequency_hz, rounds=len(result.rounds),
                        oscillators=count_oscillators(result),
@@ -138,11 +139,11 @@ def run_recordings(quick):
     return rows, "ok"
 
 
-def _timed_learning(t, x, names, repeats):
+def _timed_learning(t, x, names, repeats, trim=True):
     best = np.inf
     for _ in range(repeats):
         start = time.perf_counter()
-        result = pcpg.learn(t, x, names)
+        result = pcpg.learn(t, x, names, options={"trim": trim})
         best = min(best, time.perf_counter() - start)
     return dict(channels=x.shape[1], duration=float(t[-1] - t[0]), best_wall_time=best,
                 rounds=len(result.rounds), fundamental_hz=result.pattern.frequency_hz)
@@ -152,7 +153,7 @@ def ten_channel_timing(repeats):
     demo = pcpg.default_demonstration()
     t, x = demo.time, demo.angles
     keep = t <= t[0] + 30.0
-    return _timed_learning(t[keep], x[keep], list(demo.joint_names), repeats)
+    return _timed_learning(t[keep], x[keep], list(demo.joint_names), repeats, trim=False)  # trimmed by the loader
 
 
 def ten_channel_generated_timing(repeats, seed=7):
