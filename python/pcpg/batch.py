@@ -345,8 +345,10 @@ def _pattern_up_to_date(path: Path, sha: str, key: str) -> dict | None:
         return None
     prov = doc.get("provenance")
     if isinstance(prov, str):
+        from ._files import loads_json
+
         with contextlib.suppress(ValueError):
-            prov = json.loads(prov)
+            prov = loads_json(prov)
     src = prov.get("source", {}) if isinstance(prov, dict) else {}
     if isinstance(src, dict) and src.get("sha256") == sha and src.get("batch_options") == key:
         return src
