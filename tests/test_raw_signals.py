@@ -163,3 +163,16 @@ def test_sparse_samples_with_a_harmonic_above_a_quarter_of_the_rate():
     x = shape(t) + 0.2 * np.std(shape(t)) * np.random.default_rng(6).normal(size=t.size)
     assert signal_error(pcpg.learn(t, x, method="fourier").pattern, 0, shape, w) < 0.15
     assert signal_error(pcpg.learn(t, x).pattern, 0, shape, w) < 0.15
+
+
+def test_a_refusal_after_the_cut_says_which_part_was_judged(monkeypatch):
+    t = np.arange(0.0, 2 * REST + RHYTHM, 1 / 30.0)
+
+    def refuse(*args, **kwargs):
+        raise pcpg.NoRhythmError("no periodic component found: stand-in")
+
+    monkeypatch.setattr(pcpg.learning, "_learn_rsl", refuse)
+    with pytest.raises(pcpg.NoRhythmError, match=r"stand-in; learned the rhythmic part .* trim=False learns every"):
+        pcpg.learn(t, _with_rest(t))
+    with pytest.raises(pcpg.NoRhythmError, match=r"stand-in$"):  # nothing cut: the refusal as it was
+        pcpg.learn(t, _with_rest(t), options={"trim": False})

@@ -226,8 +226,8 @@ def learn(
             if hint:
                 slower = NoRhythmError(f"{exc}; {hint}")
                 slower.slower_period = period
-                raise slower from None
-            raise
+                raise _with_segment(slower, record) from None
+            raise _with_segment(exc, record) from None
         if isinstance(data, Demonstration) and opts.min_hand_repeat > 0:
             hands = hand_repetition(data.cleaning, result[0].period)
             if hands is not None:
@@ -347,6 +347,16 @@ def _segment_message(seg: dict) -> str:
     return f"learned every sample ({span}): {seg['reason']}"
 
 
+def _with_segment(exc: LearningError, record: dict) -> LearningError:
+    """A refusal ``exc`` that says which part of the signals was judged when learn cut some."""
+    seg = record.get("segment") or {}
+    if not seg.get("trimmed"):
+        return exc
+    named = type(exc)(f"{exc}; {seg['message']}")
+    named.__dict__.update(exc.__dict__)
+    return named
+
+
 def _learned_segment(data, t, x, opts):
     """The part of the signals that rsl and the Fourier fit learn, and its record (the result's
     ``options["segment"]``, kept in the pattern's provenance): the rhythmic part of sampled signals
@@ -359,8 +369,9 @@ def _learned_segment(data, t, x, opts):
     if isinstance(data, Demonstration) and "rhythm" in (data.cleaning or {}):
         rhythm = data.cleaning.get("rhythm") or {}
         seg = {**whole, "by": "load_demonstration",
-               "reason": f"trimmed by the loader, not again ({rhythm.get('reason') or 'no trimming record'})"}
-        seg["message"] = f"learned every sample ({seg['start_s']:.3g}-{seg['stop_s']:.3g} s): {seg['reason']}"
+               "reason": f"the loader's trim decided ({rhythm.get('reason') or 'no record'})"}
+        seg["message"] = (f"learned every sample ({seg['start_s']:.3g}-{seg['stop_s']:.3g} s): {seg['reason']}; "
+                          "a loaded demonstration is not trimmed twice")
         return t, x, seg
     if not opts.trim:
         seg = {**whole, "by": None, "reason": "not requested (trim=False)"}
