@@ -176,3 +176,17 @@ def test_a_refusal_after_the_cut_says_which_part_was_judged(monkeypatch):
         pcpg.learn(t, _with_rest(t))
     with pytest.raises(pcpg.NoRhythmError, match=r"stand-in$"):  # nothing cut: the refusal as it was
         pcpg.learn(t, _with_rest(t), options={"trim": False})
+
+
+@pytest.mark.parametrize("linear", [False, True])
+def test_a_tempo_drifting_by_8_percent_is_learned_at_its_mean_tempo(linear):
+    """+-8 % drift over 20 s (sinusoidal over the take, or linear from -8 % to +8 %): rsl resamples the
+    demonstration to a steady beat and learns the cycle of the mean tempo, not the smeared one."""
+    t = np.arange(0.0, 20.0, 1 / 30.0)
+    m = 0.08 * (2 * t / t[-1] - 1 if linear else np.sin(2 * np.pi * t / t[-1]))
+    inst = W * (1 + m)
+    phase = np.concatenate([[0.0], np.cumsum(0.5 * (inst[1:] + inst[:-1]) * np.diff(t))])
+    mean_w = phase[-1] / t[-1]
+    result = pcpg.learn(t, SHAPE(phase / W))
+    assert abs(result.pattern.fundamental / mean_w - 1) < 0.01  # the linear drift: 0.43 %
+    assert signal_error(result.pattern, 0, lambda tt: SHAPE(np.asarray(tt) * mean_w / W), mean_w) < 0.05
