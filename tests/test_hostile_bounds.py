@@ -254,7 +254,8 @@ def test_evaluate_refuses_an_output_too_large_before_allocating(shape):
     phases = np.broadcast_to(0.5, shape)  # no memory of its own
     with _Peak() as peak, pytest.raises(PatternError, match="GiB"):
         p.evaluate(phases)
-    with pytest.raises(PatternError, match="GiB"):
+    assert peak.bytes < 4 * MiB
+    with _Peak() as peak, pytest.raises(PatternError, match="times: .* GiB"):
         p.sample(np.broadcast_to(1.0, shape))
     assert peak.bytes < 4 * MiB
 

@@ -254,11 +254,7 @@ class Pattern:
             phase = np.asarray(phase, dtype=float)
         except (TypeError, ValueError) as exc:
             raise TypeError(f"{what} must be numbers (a number or an array of them): {one_line(exc)}") from None
-        values = phase.size * self.n_channels
-        if values > MAX_OUTPUT_VALUES:  # checked before the copy and the core's output are allocated
-            raise PatternError(f"{what}: {phase.size:,} values x {self.n_channels} channels would return "
-                               f"{values * 8 / 2**30:.1f} GiB; at most {MAX_OUTPUT_VALUES * 8 / 2**30:.0f} GiB "
-                               "per call: evaluate in slices")
+        self._check_size(phase.size, what)
         finite = np.isfinite(phase)
         if not finite.all():
             where = np.unravel_index(int(np.argmin(finite)), phase.shape) if phase.ndim else ()
@@ -275,8 +271,18 @@ class Pattern:
             times = np.asarray(times, dtype=float)
         except (TypeError, ValueError) as exc:
             raise TypeError(f"times must be numbers (a number or an array of them): {one_line(exc)}") from None
+        self._check_size(times.size, "times")  # before the phases are computed
         with np.errstate(over="ignore", invalid="ignore"):
             return self._evaluate(phase0 + self.fundamental * times, "times (as phases)")
+
+    def _check_size(self, n: int, what: str) -> None:
+        """PatternError when ``n`` phases would return more than :data:`MAX_OUTPUT_VALUES` values
+        (checked before the input is copied and the core's output allocated)."""
+        values = n * self.n_channels
+        if values > MAX_OUTPUT_VALUES:
+            raise PatternError(f"{what}: {n:,} values x {self.n_channels} channels would return "
+                               f"{values * 8 / 2**30:.1f} GiB; at most {MAX_OUTPUT_VALUES * 8 / 2**30:.0f} GiB "
+                               "per call: evaluate in slices")
 
     def _index(self, channel: int | str) -> int:
         """The index of a channel given by name or index; PatternError naming it when there is
