@@ -134,11 +134,13 @@ def test_pcpg_learn_prints_the_warning_for_the_builtin_drumming(tmp_path):
     sweep = preflight.learned_pattern_sweep(__import__("pcpg").Pattern.load(tmp_path / "p.json"))
     html = (tmp_path / "report" / "report.html").read_text()
     assert "<h2>Self-collision</h2>" in html
-    if sweep["any"]:  # measured: it does, the sticks cross twice a cycle
-        assert "self-collides" in r.stderr and "Stick" in r.stderr
+    if sweep["any"]:  # the sticks cross: pcpg learn says run-nao would refuse it, and what passes
+        assert "pcpg run-nao would refuse this pattern: self-collision" in r.stderr and "Stick" in r.stderr
+        assert "--fit-limits" in r.stderr
         assert "These pairs touch" in html and " - ".join(sweep["pairs"][0]["bodies"]) in html
     else:
-        assert "self-collides" not in r.stderr and "No pair touches" in html
+        assert "would refuse" not in r.stderr and "No pair touches" in html
+        assert "robot: passes pcpg run-nao's pre-flight check as learned" in r.stdout
 
 
 def test_pcpg_simulate_prints_and_saves_the_preflight_check(tmp_path):
@@ -157,3 +159,55 @@ def test_pcpg_simulate_prints_and_saves_the_preflight_check(tmp_path):
     saved = json.loads((out / "metrics.json").read_text())["metrics"]
     assert saved["preflight"]["ok"] is False and len(saved["preflight"]["problems"]) == 2
     assert saved["self_collision"]["checked"] and not saved["self_collision"]["any"]
+
+
+def _overshooting_pattern(excess_deg: float = 0.7):
+    """The drumming pattern with RShoulderRoll's swing reaching past its lower limit by ``excess_deg``."""
+    import pcpg
+
+    base = make_pattern()
+    lower = nao.joint("RShoulderRoll").lower
+    swing = 0.3
+    channels = {n: (float(base.offsets[i]), base.components(i)) for i, n in enumerate(base.channel_names)}
+    channels["RShoulderRoll"] = (lower + swing - math.radians(excess_deg), [(1, swing, 0.0)])
+    return pcpg.Pattern.from_components(base.fundamental, channels, {"method": "test"})
+
+
+def test_feasibility_gives_the_largest_factors_that_pass():
+    f = preflight.feasibility(make_pattern())
+    assert f.ok and 1.0 < f.max_amplitude < preflight.MAX_FACTOR and f.max_speed > 1.0
+    # the bounds are the edges: just inside passes, just beyond fails
+    assert preflight.check(make_pattern(), 1.0, 0.99 * f.max_amplitude).ok
+    assert not preflight.check(make_pattern(), 1.0, 1.01 * f.max_amplitude).ok
+    assert preflight.check(make_pattern(), 0.99 * f.max_speed, 1.0).ok
+    assert not preflight.check(make_pattern(), 1.01 * f.max_speed, 1.0).ok
+    assert f.line().startswith("robot: passes pcpg run-nao's pre-flight check as learned")
+    assert f"amplitude x{f.max_amplitude:.2f}" in f.line() and f"speed x{f.max_speed:.2f}" in f.line()
+
+
+def test_a_small_overshoot_reads_as_one_and_is_fitted_on_its_joint_alone():
+    p = _overshooting_pattern(0.04)
+    rep = preflight.check(p, 1.0, 1.0)
+    text = [s for s in rep.problems if s.startswith("position: RShoulderRoll")]
+    assert text and "passes NAO's lower limit -76.0 deg by 0.04 deg" in text[0], rep.problems
+    f = preflight.feasibility(p)
+    assert not f.ok and 0.9 < f.max_amplitude < 1.0 and f.max_speed is None
+    assert "RShoulderRoll at its lower position limit" in f.line()
+    assert preflight.check(p, 1.0, f.max_amplitude * 0.999).ok  # the factor named passes
+    fitted, record = preflight.fit_to_limits(p, f)
+    assert set(record["scale"]) == {"RShoulderRoll"} and record["why"]["RShoulderRoll"] == "lower position limit"
+    assert preflight.check(fitted, 1.0, 1.0).ok
+    assert fitted.provenance["fit_limits"]["scale"] == record["scale"] and fitted.provenance["method"] == "test"
+    for i, n in enumerate(p.channel_names):  # the other joints are as learned
+        if n != "RShoulderRoll":
+            assert fitted.components(i) == pytest.approx(p.components(i))
+    assert preflight.fit_to_limits(fitted) == (fitted, None)
+
+
+def test_crossing_sticks_are_fitted_by_scaling_every_joint():
+    pat = crossing_pattern()
+    f = preflight.feasibility(pat)
+    assert not f.ok and 0 < f.max_amplitude < 1 and "self-collision" in f.line()
+    fitted, record = preflight.fit_to_limits(pat, f)
+    assert preflight.check(fitted, 1.0, 1.0).ok
+    assert len(set(record["scale"].values())) == 1  # one scale for all: the contact is between the arms

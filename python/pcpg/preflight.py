@@ -28,8 +28,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import nao
+from .errors import one_line
 
-__all__ = ["PreflightReport", "check", "self_collisions", "collision_pairs", "sweep_rate"]
+__all__ = ["PreflightReport", "Feasibility", "check", "feasibility", "fit_to_limits", "self_collisions",
+           "collision_pairs", "sweep_rate"]
 
 #: Samples per second of the kinematic self-collision sweep (and at least this many per period).
 SWEEP_RATE_HZ = 100.0
@@ -215,9 +217,12 @@ def check(pattern, speed: float = 1.0, amplitude: float = 1.0, *, drumsticks: bo
         inside = qmin >= lo[k] - 1e-9 and qmax <= hi[k] + 1e-9
         report.position[j] = {"min": qmin, "max": qmax, "lower": lo[k], "upper": hi[k], "ok": inside}
         if not inside:
+            below, above = lo[k] - qmin, qmax - hi[k]
+            side, past, limit = ("upper", above, hi[k]) if above >= below else ("lower", below, lo[k])
             report.problems.append(
-                f"position: {j} reaches {math.degrees(qmin):.1f}..{math.degrees(qmax):.1f} deg at amplitude "
-                f"x{amplitude:g}; NAO's limits are {math.degrees(lo[k]):.1f}..{math.degrees(hi[k]):.1f} deg")
+                f"position: {j} passes NAO's {side} limit {math.degrees(limit):.1f} deg by {_angle_text(past)} at "
+                f"amplitude x{amplitude:g} (it reaches {math.degrees(qmin):.1f}..{math.degrees(qmax):.1f} deg; "
+                f"limits {math.degrees(lo[k]):.1f}..{math.degrees(hi[k]):.1f} deg)")
     if arms is None:
         arms = make_arms(drumsticks=drumsticks)
     limits = arms.limits()
@@ -279,6 +284,210 @@ def move_collisions(arms, start, target, joints, hold, samples: int = 50, durati
     s = np.linspace(0.0, 1.0, samples)
     q = a[None, :] + s[:, None] * (b - a)[None, :]
     return self_collisions(arms, q, s * duration)
+
+
+def _angle_text(rad: float) -> str:
+    """An angle in degrees with the digits that keep it from reading as 0 (0.04 deg, 0.7 deg, 12 deg)."""
+    d = abs(math.degrees(rad))
+    return f"{d:.2f} deg" if d < 0.1 else f"{d:.1f} deg" if d < 10 else f"{d:.0f} deg"
+
+
+#: Largest amplitude and speed factors :func:`feasibility` looks for (beyond: "or more").
+MAX_FACTOR = 10.0
+#: Bisection steps of the largest amplitude that passes the effort and self-collision checks.
+BISECTION_STEPS = 6
+#: :func:`fit_to_limits` scales into the limits with this margin (a share of the excursion).
+FIT_MARGIN = 0.01
+
+
+@dataclass
+class Feasibility:
+    """What :func:`feasibility` found: the pre-flight report at speed and amplitude 1 and the
+    largest factors that pass. ``max_amplitude``: the largest amplitude scale that passes at
+    speed 1 (0 when none does: the start pose itself is outside a limit or self-collides);
+    ``max_speed``: the largest speed factor that passes at amplitude 1 (None when amplitude 1
+    fails whatever the speed: a position limit or a self-collision)."""
+
+    report: PreflightReport
+    max_amplitude: float
+    max_speed: float | None
+    amplitude_limited_by: str
+    speed_limited_by: str
+
+    @property
+    def ok(self) -> bool:
+        return self.report.ok
+
+    def to_dict(self) -> dict:
+        return _finite({"ok": self.ok, "max_amplitude": self.max_amplitude, "max_speed": self.max_speed,
+                        "amplitude_limited_by": self.amplitude_limited_by,
+                        "speed_limited_by": self.speed_limited_by, "problems": list(self.report.problems)})
+
+    def line(self, what: str = "as learned") -> str:
+        """One line: whether pcpg run-nao's pre-flight passes, and the factors that would."""
+        amp = (f"amplitude x{self.max_amplitude:.2f}" if self.max_amplitude < MAX_FACTOR
+               else f"amplitude x{MAX_FACTOR:g} or more")
+        speed = ("" if self.max_speed is None else f"speed x{self.max_speed:.2f}" if self.max_speed < MAX_FACTOR
+                 else f"speed x{MAX_FACTOR:g} or more")
+        if self.ok:
+            return (f"robot: passes pcpg run-nao's pre-flight check {what} (limits, velocity, effort, "
+                    f"self-collision); it would pass up to {amp} ({self.amplitude_limited_by}) or {speed} "
+                    f"({self.speed_limited_by})")
+        first = self.report.problems[0]
+        more = len(self.report.problems) - 1
+        fix = (f"it passes at amplitude x{self.max_amplitude:.2f} or below ({self.amplitude_limited_by}): "
+               f"pcpg run-nao --amplitude {math.floor(100 * self.max_amplitude) / 100:.2f}, or learn with "
+               f"--fit-limits" if self.max_amplitude > 0 else "no amplitude passes: the start pose itself fails")
+        if self.max_speed is not None and self.max_speed < 1:
+            fix += f"; at amplitude x1 it passes up to speed x{self.max_speed:.2f} ({self.speed_limited_by})"
+        return (f"warning: pcpg run-nao would refuse this pattern: {first}"
+                + (f" (+{more} more)" if more else "") + f"; {fix}")
+
+
+def _amplitude_bound(pattern, q1, index, vmax, peak) -> tuple[float, str]:
+    """Largest amplitude scale allowed by the position and velocity limits at speed 1, exactly:
+    both grow linearly with the amplitude about the offsets."""
+    from .sim.simulate import JOINTS
+
+    lo, hi = nao.position_limits(JOINTS)
+    offsets = dict(zip(pattern.channel_names, pattern.offsets))
+    best, why = MAX_FACTOR, "no limit within x10"
+    for k in index:
+        j = JOINTS[k]
+        off = float(offsets[j])
+        up, down = float(q1[:, k].max()) - off, off - float(q1[:, k].min())
+        for room, ex, side in ((hi[k] - off, up, "upper"), (off - lo[k], down, "lower")):
+            if ex > 1e-12:
+                a = max(room, 0.0) / ex
+                if a < best:
+                    best, why = a, f"{j} at its {side} position limit"
+        if peak[k] > 1e-12 and vmax[k] / peak[k] < best:
+            best, why = float(vmax[k] / peak[k]), f"{j} at its velocity limit"
+    return best, why
+
+
+def feasibility(pattern, *, drumsticks: bool = True, hold=None) -> Feasibility:
+    """The pre-flight check of ``pattern`` at speed and amplitude 1, with the largest amplitude
+    scale (at speed 1) and speed factor (at amplitude 1) that pass it.
+
+    The position and velocity bounds of the amplitude are exact (both scale with it); the effort
+    limit and the self-collision sweep are then checked at that bound and, if they fail there,
+    the largest passing amplitude is found by bisection (:data:`BISECTION_STEPS` checks). The
+    speed factor is the lower of the velocity and effort speed factors at amplitude 1, or None
+    when amplitude 1 fails at any speed. About 1.5 s; up to 10 s for a pattern that self-collides
+    (the sweep is repeated while bisecting).
+    """
+    from .sim.simulate import JOINTS, _channel_index, make_arms
+
+    arms = make_arms(drumsticks=drumsticks)
+    rep = check(pattern, 1.0, 1.0, drumsticks=drumsticks, hold=hold, arms=arms)
+    index = _channel_index(pattern)
+    phases = np.linspace(0.0, 2 * math.pi, sweep_rate(pattern.period), endpoint=False)
+    from .sim import metrics as _m
+
+    qp, dqp, _ = _m.pattern_path(pattern, phases, 1.0)
+    held = _held(hold)
+    q1 = np.tile(np.array([held[j] for j in JOINTS], float), (phases.size, 1))
+    dq1 = np.zeros_like(q1)
+    q1[:, index], dq1[:, index] = qp, dqp
+    vmax = np.asarray(arms.limits()["velocity"], float)
+    peak = np.max(np.abs(pattern.fundamental * dq1), axis=0)
+    bound, why = _amplitude_bound(pattern, q1, index, vmax, peak)
+
+    def failing(a: float, collisions: bool) -> list[str]:
+        return check(pattern, 1.0, a, drumsticks=drumsticks, hold=hold, arms=arms, collisions=collisions).problems
+
+    def largest(hi_a: float, collisions: bool, steps: int) -> tuple[float, list[str]]:
+        """The largest amplitude in [0, hi_a] that passes (bisection), and what fails beyond it."""
+        problems = failing(hi_a * (1 - 1e-9), collisions)
+        if not problems:
+            return hi_a, []
+        lo_a = 0.0
+        if failing(0.0, collisions):
+            return 0.0, problems
+        for _ in range(steps):
+            mid = 0.5 * (lo_a + hi_a)
+            found = failing(mid, collisions)
+            if found:
+                hi_a, problems = mid, found
+            else:
+                lo_a = mid
+        return lo_a, problems
+
+    # the effort limit first (cheap, no sweep, to 1/4096 of the bound), then the self-collision sweep
+    a_max, problems = largest(bound, False, 2 * BISECTION_STEPS)
+    a_max, contact = largest(a_max, True, BISECTION_STEPS)
+    problems = contact or problems
+    if problems:
+        why = one_line(problems[0].split(" at ")[0].split(" into ")[0].split(" needs ")[0])
+    position_or_contact = any(p.startswith(("position:", "self-collision:")) for p in rep.problems)
+    if position_or_contact:
+        s_max, s_why = None, "a position limit or a self-collision at amplitude x1"
+    else:
+        v, e = rep.velocity.get("speed_factor", math.inf), rep.effort.get("speed_factor", math.inf)
+        s_max = float(min(v, e, MAX_FACTOR))
+        s_why = ("no limit within x10" if s_max >= MAX_FACTOR else
+                 f"{rep.velocity.get('limiting_joint')} at its velocity limit" if v <= e else
+                 f"{rep.effort.get('limiting_joint')} at its effort limit")
+    return Feasibility(rep, float(min(a_max, MAX_FACTOR)), s_max, why, s_why)
+
+
+def fit_to_limits(pattern, feasible: Feasibility | None = None, *, drumsticks: bool = True, hold=None):
+    """``pattern`` scaled into NAO's limits at speed 1: each joint that passes a position or
+    velocity limit is scaled about its offset just into it (:data:`FIT_MARGIN`), the others kept
+    as learned; if the effort or self-collision check still fails, every joint is scaled by the
+    largest amplitude that passes. Returns ``(pattern, record)``: the record (also in the new
+    pattern's provenance as ``fit_limits``) gives each joint's scale and why; ``(pattern, None)``
+    when it already passes."""
+    from .pattern import Pattern
+
+    feasible = feasible or feasibility(pattern, drumsticks=drumsticks, hold=hold)
+    if feasible.ok:
+        return pattern, None
+    from .sim import metrics as _m
+    from .sim.simulate import JOINTS
+
+    lo, hi = nao.position_limits(JOINTS)
+    phases = np.linspace(0.0, 2 * math.pi, sweep_rate(pattern.period), endpoint=False)
+    q, dq, _ = _m.pattern_path(pattern, phases, 1.0)
+    scale = np.ones(pattern.n_channels)
+    why = {}
+    for i, name in enumerate(pattern.channel_names):
+        k = JOINTS.index(name)
+        off = float(pattern.offsets[i])
+        up, down = float(q[:, i].max()) - off, off - float(q[:, i].min())
+        vpeak = float(np.max(np.abs(pattern.fundamental * dq[:, i])))
+        vmax = nao.joint(name).velocity
+        for room, ex, what in ((hi[k] - off, up, "upper position limit"), (off - lo[k], down, "lower position limit"),
+                               (vmax, vpeak, "velocity limit")):
+            if ex > room > -1e-12 and ex > 1e-12:
+                s = (1 - FIT_MARGIN) * max(room, 0.0) / ex
+                if s < scale[i]:
+                    scale[i], why[name] = s, what
+    fitted = _scaled(pattern, scale)
+    rest = feasibility(fitted, drumsticks=drumsticks, hold=hold)
+    if not rest.ok:
+        a = (1 - FIT_MARGIN) * rest.max_amplitude
+        scale *= a
+        for name in pattern.channel_names:
+            why.setdefault(name, rest.amplitude_limited_by)
+        fitted = _scaled(pattern, scale)
+    record = {"scale": {n: float(s) for n, s in zip(pattern.channel_names, scale) if s < 1.0},
+              "why": {n: w for n, w in why.items() if n in pattern.channel_names},
+              "before": list(feasible.report.problems)}
+    prov = dict(pattern.provenance) if isinstance(pattern.provenance, dict) else {"description": pattern.provenance}
+    prov["fit_limits"] = record
+    return Pattern.from_components(pattern.fundamental, {
+        n: (float(pattern.offsets[i]), [(k, a * scale[i], ph) for k, a, ph in pattern.components(i)])
+        for i, n in enumerate(pattern.channel_names)}, prov), record
+
+
+def _scaled(pattern, scale):
+    from .pattern import Pattern
+
+    return Pattern.from_components(pattern.fundamental, {
+        n: (float(pattern.offsets[i]), [(k, a * scale[i], ph) for k, a, ph in pattern.components(i)])
+        for i, n in enumerate(pattern.channel_names)})
 
 
 def learned_pattern_sweep(pattern) -> dict | None:
