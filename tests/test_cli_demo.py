@@ -13,7 +13,7 @@ import pytest
 
 pytest.importorskip("dartpy", reason="the demo simulates NAO in DART")
 
-FIGURES = ("fig_demonstration.png", "fig_period.png", "fig_learning.png", "fig_tracking.png", "fig_drum.png")
+FIGURES = ("fig_demonstration.png", "fig_cycles.png", "fig_period.png", "fig_learning.png", "fig_tracking.png", "fig_drum.png")
 
 
 @pytest.fixture(scope="module")
@@ -83,7 +83,8 @@ def test_the_html_is_self_contained(demo):
     assert not re.search(r'<img src="(?!data:)', html), "an image is linked, not embedded"
     for words in ("Key numbers", "Demonstration and learned pattern", "The rhythm in the recording",
                   "Learning, round by round",
-                  "tracking", "Drum hits against the beat", "fundamental", "waveform error",
+                  "tracking", "Drum hits against the beat", "fundamental", "cycle by cycle",
+                  "Cycle by cycle: does the robot move as the person did?",
                   "Do it step by step", "pcpg learn drumming.kinect.txt"):
         assert words in html
 

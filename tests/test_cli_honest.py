@@ -114,15 +114,20 @@ def test_held_joints_are_named_not_counted_as_learned(kinect, tmp_path):
 
 
 @pytest.mark.parametrize("method", ["afs", "fourier", "rsl"])
-def test_every_method_prints_the_waveform_error_of_pcpg_metrics(kinect, tmp_path, method):
+def test_every_method_prints_the_cycle_fidelity_of_pcpg_metrics(kinect, tmp_path, method):
     out = tmp_path / f"{method}.json"
     r = run("learn", kinect, "--arms", "right", "--joints", "RShoulderPitch,RElbowRoll", "--method", method, "-o", out)
     assert r.returncode == 0, r.stderr
-    said = float(re.search(r"waveform error ([\d.]+) over the recording", r.stdout).group(1))
+    said = re.search(r"fidelity: .* (\d+) cycles: error ([\d.]+), the person's own variation ([\d.]+) \(([\d.]+)x",
+                     r.stdout)
+    assert said, r.stdout
     demo = pcpg.load_demonstration(kinect, arms="right").select(["RShoulderPitch", "RElbowRoll"])
-    from pcpg.metrics import waveform_error
+    from pcpg.metrics import cycle_fidelity
 
-    assert said == pytest.approx(waveform_error(pcpg.Pattern.load(out), demo.time, demo.angles), abs=1e-4)
+    fid = cycle_fidelity(pcpg.Pattern.load(out), demo.time, demo.angles)
+    assert int(said.group(1)) == fid.cycles
+    assert [float(said.group(k)) for k in (2, 3, 4)] == pytest.approx([fid.error, fid.variation, fid.ratio], abs=6e-3)
+    assert "waveform error" not in r.stdout  # one measure shown, not two beside each other
 
 
 def test_a_played_csv_starts_at_zero_and_is_learned_back(tmp_path):

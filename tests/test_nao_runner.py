@@ -319,7 +319,7 @@ def test_dry_run_writes_the_plan_without_connecting_or_qi(tmp_path, drum_file):
 
 def test_run_nao_needs_a_url_or_a_dry_run_and_refuses_without_qi(tmp_path, drum_file):
     r = run_nao(drum_file)
-    assert r.returncode == 1 and "give --url" in r.stderr
+    assert r.returncode == 2 and "give --url" in r.stderr  # a missing argument: wrong usage
     code = ("import sys; sys.modules['qi'] = None; from pcpg.cli import main; "
             f"sys.exit(main(['run-nao', {str(drum_file)!r}, '--url', 'tcp://127.0.0.1:9']))")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
@@ -354,7 +354,8 @@ def test_the_control_file_is_read_when_it_changes_and_bounded_by_the_checked_max
     assert (c.speed, c.amplitude) == (1.5, 1.0)
     assert any("beyond the checked maximum 1.5" in s for s in said)
     path.write_text("{not json")
-    c.poll(3.0)
+    c.poll(3.0)  # maybe caught half-written: judged again at the next look ...
+    c.poll(3.1)  # ... and reported once it stays so
     assert (c.speed, c.amplitude) == (1.5, 1.0) and any("ignored" in s for s in said)
     path.write_text('{"speed": 0, "amplitude": "x", "stop": true}')
     c.poll(4.0)

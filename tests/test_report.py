@@ -153,7 +153,7 @@ def test_the_report_explains_round_zero_with_the_period_estimate(tmp_path, learn
     assert (tmp_path / "r" / "fig_period.png").read_bytes() in _embedded_pngs(page)
     # the figure marks the estimate round 0 started from and the learned period
     estimate = result.pattern.provenance["estimate"]
-    fig = figures[1]  # demonstration, period, learning
+    fig = figures[2]  # demonstration, cycles, period, learning
     assert fig.axes[0].get_xlabel() == "lag (s)"
     lines = _vertical_lines(fig.axes[0])
     assert any(x == pytest.approx(estimate["period"], rel=1e-9) for x in lines)
@@ -177,6 +177,32 @@ def test_the_report_does_not_plot_held_joints(tmp_path, learned, figures):
     page = html.unescape(out.read_text(encoding="utf-8"))
     assert "Held (constant in the demonstration, not shown): LWristYaw." in page
     assert "LWristYaw 0.000" not in page  # its error of 0 says nothing
+
+
+def test_the_report_shows_one_set_of_numbers_the_cycle_fidelity(tmp_path, learned, figures):
+    """The table, the titles of both joint figures and pcpg.metrics.cycle_fidelity agree."""
+    import re
+
+    from pcpg.fidelity import judge
+
+    demo, result = learned
+    out = report.write_report(tmp_path / "r", demonstration=demo, learn_result=result)
+    fid = judge(result.pattern, demo)
+    numbers = json.loads((tmp_path / "r" / "report.json").read_text())
+    assert numbers["fidelity: cycle by cycle"] == pytest.approx(fid.error)
+    assert "learning: waveform error" not in numbers  # one headline, not a second measure beside it
+    joints = numbers["fidelity: error per joint"]
+    demo_titles, cycle_titles = _titles(figures[0]), _titles(figures[1])
+    assert (tmp_path / "r" / "fig_cycles.png").read_bytes() in _embedded_pngs(out.read_text(encoding="utf-8"))
+    for name in ("LShoulderPitch", "LElbowRoll"):
+        c = result.pattern.channel_names.index(name)
+        rms_deg = float(re.search(rf"{name}\s+RMS difference ([\d.]+) deg", " ".join(demo_titles)).group(1))
+        assert rms_deg == pytest.approx(np.degrees(joints[name]["rms_rad"]), abs=0.006)
+        assert joints[name]["rms_rad"] == pytest.approx(fid.channel_rms[c])
+        error = float(re.search(rf"{name}\s+cycle error ([\d.]+)", " ".join(cycle_titles)).group(1))
+        assert error == pytest.approx(joints[name]["error"], abs=6e-4) and error == pytest.approx(fid.channel_error[c], abs=6e-4)
+    text = html.unescape(out.read_text(encoding="utf-8"))
+    assert f"error {fid.error:.3f}" in text
 
 
 # -- the report of a failure -----------------------------------------------------------------------

@@ -505,23 +505,10 @@ def _held(demo, names: Sequence[str]) -> tuple[list[str], str]:
     return held, ", ".join(f"{n} held at {v:.1f}\u00b0" for n, v in values.items())
 
 
-def _waveform_error(pattern, demo) -> float | None:
-    """:func:`pcpg.metrics.waveform_error` of ``pattern`` against the demonstration it was learned
-    from (the same measure for every method); None when the recording is shorter than a period."""
-    from .errors import LearningError
-    from .metrics import waveform_error
-
-    try:
-        idx = [demo.joint_names.index(n) for n in pattern.channel_names]
-        return float(waveform_error(pattern, demo.time, demo.angles[:, idx]))
-    except (LearningError, ValueError):
-        return None
-
-
-def _learn_summary(result, demo=None, error=None) -> str:
+def _learn_summary(result, demo=None) -> str:
     """The one line of a learned pattern: joints learned (and held), fundamental, components,
-    rounds, waveform error (``error``: :func:`_waveform_error`, beside the kept round's), simulated
-    and wall time."""
+    rounds, simulated and wall time. How faithful it is comes on the next line
+    (:func:`pcpg.fidelity.headline`)."""
     from .report import simulated_learning_time
 
     p = result.pattern
@@ -533,21 +520,23 @@ def _learn_summary(result, demo=None, error=None) -> str:
             f"period {p.period:.3f} s), {comps} components")
     if result.rounds:
         text += f", {len(result.rounds)} rounds"
-        from .learned import kept_round
-
-        kept = _finite(kept_round(result.rounds).get("error"))
-    else:
-        kept = None
-    if error is not None:
-        text += f", waveform error {float(error):.4f} over the recording"
-        if kept is not None:
-            text += f" ({kept:.4f} over its last five periods, the rounds' measure)"
-    elif kept is not None:
-        text += f", waveform error {kept:.4f}"
     sim_t = simulated_learning_time(result)
     if sim_t:
         text += f", {sim_t:.0f} s of simulated learning"
     return text + f", {result.wall_time:.1f} s"
+
+
+def _fidelity_lines(result, demo, console: Console, indent: str = "") -> None:
+    """The fidelity line of a learned pattern against its demonstration and the warnings a user
+    can act on (:mod:`pcpg.fidelity`), the same figures the report shows."""
+    from . import fidelity
+
+    judged = fidelity.judge(result.pattern, demo)
+    if judged is None:
+        return
+    console.result(f"{indent}fidelity: {fidelity.headline(judged)}")
+    for line in fidelity.warnings(judged, result.pattern.channel_names, demo.cleaning):
+        console.info(f"{indent}warning: {line}")
 
 
 # ---------------------------------------------------------------------------------------------
@@ -593,9 +582,8 @@ def cmd_learn(args, console: Console) -> int:
             message = f"{args.recording}: {message}"
         raise type(exc)(f"{message}{hint}") from None
     console.detail(f"options: {json.dumps(result.options, default=str)}")
-    from .preflight import learned_pattern_sweep, learned_pattern_warning
-
-    collision = learned_pattern_sweep(result.pattern)  # kinematic, a fraction of a second
+    result, feasible, fitted = _feasible(result, args.fit_limits)
+    collision = feasible.report.self_collision if feasible is not None else None
     html = None
     with atomic_file(out) as tmp:  # the pattern and the report are written both, or neither
         result.pattern.save(tmp)
@@ -608,7 +596,8 @@ def cmd_learn(args, console: Console) -> int:
                                             self_collision=collision)
     if result.rounds:
         console.result(rounds_table(result.rounds))
-    console.result(_learn_summary(result, demo, _waveform_error(result.pattern, demo)))
+    console.result(_learn_summary(result, demo))
+    _fidelity_lines(result, demo, console)
     from .retarget import retargeting_line  # what retargeting left: Cartesian error, joints at a limit
 
     if (line := retargeting_line(demo.cleaning, demo.joint_names)) is not None:
@@ -619,12 +608,46 @@ def cmd_learn(args, console: Console) -> int:
 
         console.result(f"hands: {hand_repetition_text(hands)}; at least "
                        f"{100 * result.options['min_hand_repeat']:.0f} % is asked (--min-hand-repeat)")
-    for line in learned_pattern_warning(collision):
-        console.info(line)
+    if fitted is not None:
+        scaled = ", ".join(f"{n} x{v:.2f}" for n, v in fitted["scale"].items())
+        console.info(f"fitted to NAO's limits (--fit-limits): {scaled} about the offsets; recorded in the "
+                     f"pattern's provenance (fit_limits)")
+    if feasible is not None:
+        line = feasible.line("as fitted" if fitted is not None else "as learned")
+        (console.info if not feasible.ok else console.result)(line)
+        if not feasible.ok:
+            from .preflight import learned_pattern_warning
+
+            for extra in learned_pattern_warning(collision)[1:]:  # the touching pairs, one a line
+                console.info(extra)
     console.result(f"wrote {out} ({time.perf_counter() - t0:.1f} s)")
     if html is not None:
         console.result(f"report: {report_dir / html.name}")
     return EXIT_OK
+
+
+def _feasible(result, fit: bool):
+    """pcpg run-nao's pre-flight check of a learned pattern (:func:`pcpg.preflight.feasibility`)
+    and, with ``fit`` and a refusal, the pattern scaled into NAO's limits. Returns ``(result,
+    feasibility, fit record)``: the result carries the fitted pattern; feasibility is None when
+    the channels are not NAO arm joints or dartpy is missing (nothing to check with)."""
+    import dataclasses
+
+    from . import nao
+    from .errors import SimulationError
+    from .preflight import feasibility, fit_to_limits
+
+    names = result.pattern.channel_names
+    if not names or any(n not in nao.JOINT_NAMES for n in names):
+        return result, None, None
+    try:
+        feasible = feasibility(result.pattern)
+        if not fit or feasible.ok:
+            return result, feasible, None
+        pattern, record = fit_to_limits(result.pattern, feasible)
+        return dataclasses.replace(result, pattern=pattern), feasibility(pattern), record
+    except SimulationError:
+        return result, None, None
 
 
 def _failure_report(report_dir: Path, demo, reason: str, args, console: Console) -> None:
@@ -912,7 +935,7 @@ def cmd_run_nao(args, console: Console) -> int:
 
     pattern = _load_pattern(args.pattern)
     if args.url is None and args.dry_run is None:
-        raise _UserError("give --url tcp://HOST:9559 (the robot) or --dry-run PLAN.json (the plan, no robot)")
+        raise _UsageError("give --url tcp://HOST:9559 (the robot) or --dry-run PLAN.json (the plan, no robot)")
     for out in (args.dry_run, args.log):
         if out is not None:
             _check_output_file(Path(out))
@@ -996,7 +1019,8 @@ def cmd_demo(args, console: Console) -> int:
         result.pattern.save(tmp / "pattern.json")
         if result.rounds:
             console.info(rounds_table(result.rounds))
-        console.info("      " + _learn_summary(result, learned_demo, _waveform_error(result.pattern, learned_demo)))
+        console.info("      " + _learn_summary(result, learned_demo))
+        _fidelity_lines(result, learned_demo, Console(console.verbosity, out=console.err, err=console.err), "      ")
         t = time.perf_counter()
         traj = _play(result.pattern, duration, 1.0, 1.0, 0.001)
         traj.save_csv(tmp / "trajectory.csv")
@@ -1097,6 +1121,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--report", metavar="DIR",
                    help="also write an HTML report (demonstration vs pattern, period estimate, learning rounds) "
                         "into DIR; when learning fails, a report of the demonstration and why")
+    p.add_argument("--fit-limits", action="store_true",
+                   help="when pcpg run-nao's pre-flight check would refuse the pattern, scale the joints that "
+                        "pass NAO's limits just into them (others kept; all of them if effort or self-collision "
+                        "still fail) and record it in the pattern's provenance")
 
     add_batch_parser(sub, parents=[common]).set_defaults(func=_run_batch)
 

@@ -9,6 +9,8 @@ Pictures (file names in the output directory):
 
 ``fig_overview.png``      the run at a glance (robot, one joint, drum hits)
 ``fig_demonstration.png``  each joint of the demonstration against the learned pattern
+``fig_cycles.png``         each of the person's cycles, time-normalised, against the pattern's cycle
+                           (the cycle-by-cycle fidelity of :func:`pcpg.metrics.cycle_fidelity`)
 ``fig_learning.png``       oscillator frequencies over simulated learning time, and the error,
                            oscillators and fundamental round by round
 ``fig_tracking.png``       the robot's commanded against its simulated joint angles
@@ -49,8 +51,8 @@ from .retarget import retargeting_line
 
 __all__ = ["write_report", "write_failure_report", "key_numbers", "observations", "held_joints", "period_estimate",
            "simulated_learning_time", "pad_placement", "retargeting_poses", "plot_retargeting", "demo_label",
-           "plot_overview", "plot_demonstration", "plot_learning", "plot_tracking", "plot_drum", "plot_period",
-           "plot_recording"]
+           "plot_overview", "plot_demonstration", "plot_cycles", "plot_learning", "plot_tracking", "plot_drum",
+           "plot_period", "plot_recording"]
 
 _LEFT = "#1f77b4"
 _RIGHT = "#d62728"
@@ -121,15 +123,16 @@ def align_pattern(pattern, time, values, channels=None, candidates: int = 720) -
     return float(phi0[int(np.argmin(cost))])
 
 
-def plot_demonstration(demo, pattern, path, periods: float = 6.0, max_window: float = 8.0,
-                       channel_error: Mapping[str, float] | None = None):
+def plot_demonstration(demo, pattern, path, periods: float = 6.0, max_window: float = 8.0, fidelity=None):
     """Each joint (deg) of the demonstration and of the learned pattern over a few periods in the
     middle of the recording; joints whose demonstration is constant (:func:`held_joints`) are left
     out.
 
-    The pattern is played from the phase that best matches the window; the title of each joint
-    gives the RMS difference over the window (and the learner's waveform error of that joint,
-    ``channel_error``, when given). Returns the path.
+    The pattern is played from the phase that best matches the window. The title of each joint
+    gives the figures of ``fidelity`` (a :class:`pcpg.metrics.CycleFidelity` of the pattern
+    against ``demo``): the RMS difference over every cycle of the person and the joint's cycle
+    error, the same numbers as the report's table; without it, the RMS difference over the
+    window shown. Returns the path.
     """
     held = set(held_joints(demo))
     names = [n for n in pattern.channel_names if n in demo.joint_names]
@@ -151,10 +154,12 @@ def plot_demonstration(demo, pattern, path, periods: float = 6.0, max_window: fl
         ax = axes[pos[name]]
         ax.plot(t, np.degrees(x[:, j]), "o", color=_DEMO, ms=2.5, alpha=0.55, label=f"{demo_label(demo)} (retargeted)")
         ax.plot(tt, np.degrees(q[:, c]), "-", color=_side_color(name), lw=1.6, label="learned pattern")
-        rms = float(np.degrees(np.sqrt(np.mean((qd[:, c] - x[:, j]) ** 2))))
-        title = f"{name}   RMS difference {rms:.2f} deg"
-        if channel_error and name in channel_error:
-            title += f", waveform error {channel_error[name]:.3f}"
+        if fidelity is not None and math.isfinite(float(fidelity.channel_rms[c])):
+            title = (f"{name}   RMS difference {math.degrees(float(fidelity.channel_rms[c])):.2f} deg over "
+                     f"{fidelity.cycles} cycles, cycle error {float(fidelity.channel_error[c]):.3f}")
+        else:
+            rms = float(np.degrees(np.sqrt(np.mean((qd[:, c] - x[:, j]) ** 2))))
+            title = f"{name}   RMS difference {rms:.2f} deg (this window)"
         ax.set_title(title, fontsize=9)
         ax.set_ylabel("angle (deg)", fontsize=8)
         ax.tick_params(labelsize=7)
@@ -168,6 +173,63 @@ def plot_demonstration(demo, pattern, path, periods: float = 6.0, max_window: fl
     fig.legend(handles, labels, loc="upper right", bbox_to_anchor=(0.99, 0.965), fontsize=8, ncol=2, frameon=False)
     fig.suptitle(f"Demonstration vs learned pattern ({window:.1f} s from the middle of the recording; pattern at "
                  f"{pattern.frequency_hz:.3f} Hz, phase-aligned)", fontsize=11, x=0.02, ha="left")
+    fig.tight_layout(rect=(0, 0, 1, 0.94))
+    _save_figure(fig, path)
+    return Path(path)
+
+
+def person_cycles(demo, fidelity, names, bins: int = 64) -> np.ndarray:
+    """The person's cycles cut at ``fidelity.boundaries``, each time-normalised onto ``bins``
+    phases (i + 0.5) / bins, for plotting: (cycles, bins, len(names)), joint angles in rad."""
+    b = np.asarray(fidelity.boundaries, float)
+    u = (np.arange(bins) + 0.5) / bins
+    when = b[:-1, None] + u[None, :] * np.diff(b)[:, None]
+    idx = [demo.joint_names.index(n) for n in names]
+    return np.stack([np.interp(when, demo.time, demo.angles[:, i]) for i in idx], axis=2)
+
+
+def plot_cycles(demo, pattern, fidelity, path):
+    """The fidelity figure: for every moving joint, each of the person's cycles time-normalised
+    (thin), their mean (black) and the pattern's cycle (colour), against the percentage of the
+    cycle, as gait analysis draws strides. Titles: the joint's cycle error, amplitude ratio and
+    phase lag (:class:`pcpg.metrics.CycleFidelity`). Returns the path."""
+    held = set(held_joints(demo))
+    names = [n for n in pattern.channel_names if n in demo.joint_names and n not in held] or \
+        [n for n in pattern.channel_names if n in demo.joint_names]
+    bins = fidelity.pattern_cycle.shape[0]
+    cycles = person_cycles(demo, fidelity, names, bins)  # each cycle, for the thin lines
+    u = (np.arange(bins) + 0.5) / bins
+    fig = _figure(11, 1.9 * math.ceil(len(names) / 2) + 1.2)
+    axes, pos, rows = _subplots(fig, names)
+    for j, name in enumerate(names):
+        c = pattern.channel_names.index(name)
+        ax = axes[pos[name]]
+        for k in range(cycles.shape[0]):
+            ax.plot(100 * u, np.degrees(cycles[k, :, j]), "-", color="0.6", lw=0.6, alpha=0.6,
+                    label="each of the person's cycles" if k == 0 else None)
+        ax.plot(100 * u, np.degrees(fidelity.person_cycle[:, c]), "-", color=_DEMO, lw=1.8,
+                label="the person's mean cycle")
+        ax.plot(100 * u, np.degrees(fidelity.pattern_cycle[:, c]), "-", color=_side_color(name), lw=1.8,
+                label="learned pattern")
+        ratio, lag = float(fidelity.amplitude_ratio[c]), float(fidelity.phase_lag[c])
+        title = f"{name}   cycle error {float(fidelity.channel_error[c]):.3f}"
+        if math.isfinite(ratio):
+            title += f", amplitude x{ratio:.2f}"
+        if math.isfinite(lag):
+            title += f", lag {math.degrees(lag):+.0f} deg"
+        flags = [w for w, group in (("lost", fidelity.lost), ("overshoots", fidelity.overshoot),
+                                    ("invented", fidelity.invented)) if c in group]
+        ax.set_title(title + (f"  [{', '.join(flags)}]" if flags else ""), fontsize=9,
+                     color="#c0392b" if flags else "black")
+        ax.set_ylabel("angle (deg)", fontsize=8)
+        ax.tick_params(labelsize=7)
+        ax.grid(alpha=0.25)
+    handles, labels = _bottom_labels_and_legend(axes, rows, "% of the cycle")
+    fig.legend(handles, labels, loc="upper right", bbox_to_anchor=(0.99, 0.965), fontsize=8, ncol=3, frameon=False)
+    fig.suptitle(f"The person's {fidelity.cycles} cycles, each time-normalised, against the pattern's cycle "
+                 f"(error {fidelity.error:.3f}; the person's own variation "
+                 + (f"{fidelity.variation:.3f})" if math.isfinite(fidelity.variation) else "not defined)"),
+                 fontsize=11, x=0.02, ha="left")
     fig.tight_layout(rect=(0, 0, 1, 0.94))
     _save_figure(fig, path)
     return Path(path)
@@ -270,7 +332,7 @@ def plot_learning(result, path):
             a1.set_ylim(lo / 1.5, float(np.nanmax(err)) * 1.8)
         a1.set_xticks(idx)
         a1.set_xlabel("round", fontsize=9)
-        a1.set_ylabel("waveform error (RMS / std)", fontsize=9)
+        a1.set_ylabel("the rounds' error (RMS / std)", fontsize=9)
         a1.set_title("Error of each round's pattern", fontsize=10)
         started = np.array([_count(r.get("oscillators")) for r in rounds], float)
         kept = np.array([_count(r.get("frequencies")) for r in rounds], float)
@@ -832,9 +894,11 @@ def _time_text(cleaning) -> str:
 
 
 def key_numbers(demonstration=None, learn_result=None, pattern=None, simulation=None, generated=None,
-                timings=None, estimate=None) -> list[tuple[str, str, str, Any]]:
+                timings=None, estimate=None, fidelity=None) -> list[tuple[str, str, str, Any]]:
     """The report's table: (section, quantity, formatted value, raw value) rows; ``estimate``: a
-    :class:`pcpg.metrics.PeriodEstimate` of the demonstration's joints (a failure report's)."""
+    :class:`pcpg.metrics.PeriodEstimate` of the demonstration's joints (a failure report's);
+    ``fidelity``: the :class:`pcpg.metrics.CycleFidelity` of the pattern against the
+    demonstration (:func:`pcpg.fidelity.judge`), the report's headline."""
     rows: list[tuple[str, str, str, Any]] = []
 
     def add(section, what, text, value=None):
@@ -919,20 +983,13 @@ def key_numbers(demonstration=None, learn_result=None, pattern=None, simulation=
                 f"autocorrelation, strength {float(est.get('strength', float('nan'))):.2f}, "
                 f"{100 * float(est.get('share', float('nan'))):.0f} % of the motion, "
                 f"{float(est.get('cycles', float('nan'))):.1f} periods: round 0 starts there", P)
+    if fidelity is not None and p is not None:
+        _fidelity_rows(add, fidelity, p, demonstration)
     if learn_result is not None:
         r = learn_result
         if r.rounds:
-            err = kept_round(r.rounds).get("error")
-            if _finite(err):
-                add("learning", "waveform error", f"{float(err):.4f} (RMS over one cycle / std)", float(err))
-            ce = kept_round(r.rounds).get("channel_error")
-            if ce and len(ce) == r.pattern.n_channels:
-                held = set(held_joints(demonstration)) if demonstration is not None else set()
-                order = [i for i in np.argsort(ce) if r.pattern.channel_names[i] not in held]
-                text = ", ".join(f"{r.pattern.channel_names[i]} {ce[i]:.3f}" for i in order)
-                add("learning", "waveform error per joint", text,
-                    dict(zip(r.pattern.channel_names, map(float, ce))))
-            add("learning", "rounds", str(len(r.rounds)), len(r.rounds))
+            add("learning", "rounds", f"{len(r.rounds)} (the pattern of round {kept_round(r.rounds).get('round')}; "
+                "the rounds' own error is in the table of rounds)", len(r.rounds))
         hands = (r.options or {}).get("hand_repeat")
         if isinstance(hands, Mapping):
             from .learning import hand_repetition_text
@@ -968,7 +1025,38 @@ def key_numbers(demonstration=None, learn_result=None, pattern=None, simulation=
     return rows
 
 
-def observations(learn_result=None, pattern=None, simulation=None, generated=None, held: Sequence[str] = ()) -> list[str]:
+def _fidelity_rows(add, fid, p, demonstration) -> None:
+    """The key numbers of the cycle-by-cycle fidelity (the same figures pcpg learn prints)."""
+    from . import fidelity as _fidelity
+
+    names = list(p.channel_names)
+    held = set(held_joints(demonstration)) if demonstration is not None else set()
+    add("fidelity", "cycle by cycle", _fidelity.headline(fid), float(fid.error))
+    summary = _fidelity.summary(fid, names)
+    add("fidelity", "faithful", "yes" if fid.faithful else "no: " + "; ".join(
+        _fidelity.warnings(fid, names, demonstration.cleaning if demonstration is not None else None)
+        or ["see the joints below"]), bool(fid.faithful))
+    moving = [i for i in range(len(names)) if names[i] not in held and math.isfinite(float(fid.channel_error[i]))]
+    order = sorted(moving, key=lambda i: float(fid.channel_error[i]))
+    add("fidelity", "error per joint", ", ".join(
+        f"{names[i]} {float(fid.channel_error[i]):.3f} ({math.degrees(float(fid.channel_rms[i])):.1f} deg RMS)"
+        for i in order) or "no joint moves", {n: summary["joints"][n] for n in names})
+    carriers = list(fid.carriers)
+    if carriers:
+        add("fidelity", "amplitude of the joints that carry the rhythm", ", ".join(
+            f"{names[i]} x{float(fid.amplitude_ratio[i]):.2f}" for i in carriers)
+            + " of the person's (0.75-1.33 keeps it)", {names[i]: float(fid.amplitude_ratio[i]) for i in carriers})
+        lags = [i for i in carriers if math.isfinite(float(fid.phase_lag[i]))]
+        add("fidelity", "phase lag", ", ".join(f"{names[i]} {math.degrees(float(fid.phase_lag[i])):+.0f} deg"
+                                               for i in lags) + " (> 0: the pattern is late)",
+            {names[i]: float(fid.phase_lag[i]) for i in lags})
+    rel = 100 * (p.period - fid.period) / fid.period if fid.period > 0 else float("nan")
+    add("fidelity", "tempo", f"the person's mean period {fid.period:.3f} s, the pattern's {p.period:.3f} s "
+        f"({rel:+.1f} %); drift {fid.drift:.2f} rad from a steady beat", float(fid.period))
+
+
+def observations(learn_result=None, pattern=None, simulation=None, generated=None, held: Sequence[str] = (),
+                 fidelity=None, cleaning=None) -> list[str]:
     """Plain sentences about what stands out in the numbers (good or bad); ``held``: joints whose
     demonstration is constant (their error of 0 says nothing)."""
     notes = []
@@ -978,19 +1066,15 @@ def observations(learn_result=None, pattern=None, simulation=None, generated=Non
         rel = abs(p.frequency_hz - f) / f
         notes.append(f"The learned fundamental is {100 * rel:.2f} % {'off' if rel > 0.01 else 'from'} the "
                      f"frequency the recording was generated with ({f:.3f} Hz).")
-    if learn_result is not None and learn_result.rounds:
-        r = kept_round(learn_result.rounds)
-        tol = learn_result.options.get("tolerance") if isinstance(learn_result.options, Mapping) else None
-        err, ce = r.get("error"), r.get("channel_error")
-        if _finite(err) and tol and float(err) > float(tol) and ce and len(ce) == p.n_channels:
-            order = [i for i in np.argsort(ce)[::-1] if p.channel_names[i] not in set(held)] or list(range(len(ce)))
-            worst = [f"{p.channel_names[i]} ({ce[i]:.2f})" for i in order[:2]]
-            best = [f"{p.channel_names[i]} ({ce[i]:.2f})" for i in order[-2:]]
-            notes.append(f"The waveform error {float(err):.3f} is above the tolerance {float(tol):g}: worst "
-                         f"{' and '.join(worst)}, best {' and '.join(best)}. Joints that move little carry "
-                         "relatively more tracking and retargeting noise.")
-        elif _finite(err) and tol:
-            notes.append(f"The waveform error {float(err):.3f} is within the tolerance {float(tol):g}.")
+    if fidelity is not None and p is not None:
+        from . import fidelity as _fidelity
+
+        problems = _fidelity.warnings(fidelity, p.channel_names, cleaning)
+        if problems:
+            notes += [f"Warning: {line[0].upper() + line[1:]}." for line in problems]
+        else:
+            notes.append(f"The robot moves as the person did, cycle by cycle: {_fidelity.headline(fidelity)}; "
+                         "every joint that carries the rhythm keeps 0.75-1.33 of the person's amplitude.")
     if simulation is not None:
         m = simulation.metrics
         rms = m.get("rms_error_deg", {})
@@ -1215,14 +1299,15 @@ def write_report(directory, *, demonstration=None, learn_result=None, pattern=No
         pattern = learn_result.pattern
     sections: list[str] = []
     figures = {}
-    channel_error = None
-    if learn_result is not None and learn_result.rounds:
-        ce = kept_round(learn_result.rounds).get("channel_error")
-        if ce and len(ce) == pattern.n_channels:
-            channel_error = dict(zip(pattern.channel_names, map(float, ce)))
+    judged = None
     if demonstration is not None and pattern is not None:
+        from .fidelity import judge
+
+        judged = judge(pattern, demonstration)  # one measure for the table, the titles and the notes
         figures["demonstration"] = plot_demonstration(demonstration, pattern, d / "fig_demonstration.png",
-                                                      channel_error=channel_error)
+                                                      fidelity=judged)
+        if judged is not None:
+            figures["cycles"] = plot_cycles(demonstration, pattern, judged, d / "fig_cycles.png")
     held = held_joints(demonstration) if demonstration is not None else []
     if demonstration is not None and pattern is not None:
         band = _band(learn_result.options if learn_result is not None else (pattern.provenance or {}).get("options"))
@@ -1249,13 +1334,14 @@ def write_report(directory, *, demonstration=None, learn_result=None, pattern=No
     sim_dir = d / simulation_dir if simulation_dir else d
     gif = sim_dir / "robot.gif"
 
-    rows = key_numbers(demonstration, learn_result, pattern, simulation, generated, timings)
+    rows = key_numbers(demonstration, learn_result, pattern, simulation, generated, timings, fidelity=judged)
 
     if "overview" in figures:
         sections.append(_figure_html(figures["overview"], "overview of the run",
                                      "The run at a glance: the simulated robot at a drum hit, the most moving joint "
                                      "of the demonstration against the learned pattern, and the hits against the beat."))
-    notes = observations(learn_result, pattern, simulation, generated, held=held)
+    notes = observations(learn_result, pattern, simulation, generated, held=held, fidelity=judged,
+                         cleaning=demonstration.cleaning if demonstration is not None else None)
     top = ["<div class='top'>", "<div>", "<h2 style='margin-top:0.5em'>Key numbers</h2>", _table_html(rows)]
     if notes:
         top.append("<ul class='notes'>" + "".join(f"<li>{html.escape(n)}</li>" for n in notes) + "</ul>")
@@ -1283,6 +1369,15 @@ def write_report(directory, *, demonstration=None, learn_result=None, pattern=No
             "pattern, played at its learned frequency from the phase that matches best. A constant lag "
             "would show a frequency error; a different shape, a missed harmonic."
             + (f" Held (constant in the demonstration, not shown): {html.escape(', '.join(held))}." if held else "")))
+    if "cycles" in figures:
+        sections.append("<h2>Cycle by cycle: does the robot move as the person did?</h2>" + _figure_html(
+            figures["cycles"], "each of the person's cycles against the pattern's cycle",
+            "Each of the person's cycles, located by the pattern's phase as it tracks the person and "
+            "time-normalised (thin grey: one cycle; black: their mean), against the learned pattern's cycle "
+            "(colour). A pattern as close to every cycle as the person's cycles are to each other scores a "
+            "ratio near 1; the amplitude ratio and the phase lag say what a joint on the robot will do "
+            "differently. Folding the recording at one fixed period instead would smear the cycles when the "
+            "tempo drifts."))
     if "retargeting" in figures:
         sections.append("<h2>Retargeting check</h2>" + _figure_html(
             figures["retargeting"], "the person's skeleton next to NAO's retargeted arms",
@@ -1305,8 +1400,9 @@ def write_report(directory, *, demonstration=None, learn_result=None, pattern=No
             figures["learning"], "oscillator frequencies and error per round",
             "Top: every adaptive oscillator's frequency while it learns; dashed lines start a new round of "
             "repeated suggestion (oscillators merged, pruned, and new ones suggested at missing harmonics). "
-            "Bottom: the waveform error of each round's frozen pattern over one cycle, the oscillators kept "
-            "and the fundamental found."))
+            "Bottom: the rounds' own error (each round's frozen pattern over one cycle against the mean of the "
+            "last five periods of its loop: the figure that stops the rounds, not the fidelity above), the "
+            "oscillators kept and the fundamental found."))
         if learn_result.rounds:
             from .rounds import rounds_table
 
