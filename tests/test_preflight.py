@@ -211,3 +211,19 @@ def test_crossing_sticks_are_fitted_by_scaling_every_joint():
     fitted, record = preflight.fit_to_limits(pat, f)
     assert preflight.check(fitted, 1.0, 1.0).ok
     assert len(set(record["scale"].values())) == 1  # one scale for all: the contact is between the arms
+
+
+def test_pcpg_learn_fits_a_refused_pattern_only_when_asked():
+    """The step of pcpg learn behind --fit-limits: the fitted pattern replaces the learned one."""
+    from pcpg.cli import _feasible
+    from pcpg.learned import LearnHistory, LearnResult
+
+    p = _overshooting_pattern(0.7)
+    z = np.zeros((0, 0))
+    result = LearnResult(p, LearnHistory(np.zeros(0), z, z, z, z, np.zeros(0, int)))
+    kept, feasible, record = _feasible(result, False)
+    assert kept is result and not feasible.ok and record is None
+    assert "pcpg run-nao would refuse this pattern: position: RShoulderRoll" in feasible.line()
+    fitted, feasible, record = _feasible(result, True)
+    assert feasible.ok and set(record["scale"]) == {"RShoulderRoll"}
+    assert "fit_limits" in fitted.pattern.provenance and preflight.check(fitted.pattern, 1.0, 1.0).ok
