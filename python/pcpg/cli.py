@@ -259,7 +259,7 @@ def _band(text: str) -> tuple[float, float]:
 
 def _format_arg(text: str) -> str:
     """A --format name: one of the formats or an alias (resolved by the loader, like format=)."""
-    from .loaders import FORMAT_ALIASES, FORMATS
+    from .formats import FORMAT_ALIASES, FORMATS
 
     if text.lower() not in FORMATS and text.lower() not in FORMAT_ALIASES:
         raise argparse.ArgumentTypeError(f"unknown format {text!r}; known: {', '.join(FORMATS)} "
@@ -1100,7 +1100,7 @@ def build_parser() -> argparse.ArgumentParser:
         p.set_defaults(func=func)
         return p
 
-    from .loaders import FORMAT_ALIASES, FORMATS
+    from .formats import FORMAT_ALIASES, FORMATS
 
     p = add("learn", "learn a pattern from a recording",
             "Load a recording, retarget it onto NAO's arms, learn its rhythm and write a pattern file.\n"
@@ -1215,7 +1215,7 @@ def add_batch_parser(subparsers, parents: Iterable[argparse.ArgumentParser] = ()
     The parser's ``func`` default takes ``(args, console=None)`` and calls :func:`run_batch`.
     """
     from .batch import DEFAULT_TIMEOUT, MAX_TIMEOUT, RECORDING_SUFFIXES
-    from .loaders import FORMAT_ALIASES, FORMATS
+    from .formats import FORMAT_ALIASES, FORMATS
 
     p = subparsers.add_parser(
         "learn-batch", parents=list(parents), formatter_class=argparse.RawDescriptionHelpFormatter,

@@ -28,6 +28,7 @@ from ..cleaning import (MAX_RATE, MIN_RATE, CleaningReport, bridge_from_partner,
                         longest_run, lowpass, repetition_peaks, uniform_grid)
 from ..demonstration import Demonstration
 from ..errors import DemonstrationError
+from ..formats import FORMAT_ALIASES, FORMATS
 from ..retarget import clip_to_limits, labels_mirrored, mirror_angles, retarget_arms, _swap_sides
 from ._common import (DETECT_BYTES, MAX_HEADER_CHARS, MIN_FRAMES, PointRecording, decode_head, decode_text, is_number,
                       read_bytes, split_fields)
@@ -42,10 +43,6 @@ from .tables import TIME_NAMES, parse_angles, parse_positions, played_columns
 __all__ = ["load_demonstration", "load_points", "detect_format", "points_to_demonstration", "FORMATS", "FORMAT_ALIASES",
            "PointRecording", "resolve_names"]
 
-FORMATS = ("msr3d", "kinect", "positions", "bvh", "trc", "qualisys", "c3d", "angles")
-#: Other names ``format=`` and ``--format`` take (None: detect the format).
-FORMAT_ALIASES = {"real3d": "msr3d", "msr": "msr3d", "kinect_v1": "kinect", "kinect-v1": "kinect", "csv": None,
-                  "qtm": "qualisys", "tsv": "qualisys"}
 _COORD = re.compile(r"^.+[._ ][xyzXYZ]$")
 _UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001}
 
