@@ -167,8 +167,13 @@ def main():
             if "sparse" in cls:
                 with core_ceiling(0.45 * 15.0):
                     runs["rsl core_ceiling=6.75Hz"] = measure(t, x, clean, w, "rsl", True)
+            mean_rate = (t.size - 1) / (t[-1] - t[0])
+            f = w / (2 * np.pi)
             rows.append(dict(signal=f"{cls}#{i}", signal_class=cls, seed=seed, description=what,
-                             true_frequency_hz=w / (2 * np.pi), samples=int(t.size), runs=runs))
+                             true_frequency_hz=f, samples=int(t.size), top_harmonic_hz=3 * f,
+                             mean_rate_hz=mean_rate, median_rate_hz=float(1 / np.median(np.diff(t))),
+                             # the core's default: min(12 x fundamental, a quarter of the mean rate)
+                             core_default_ceiling_hz=min(12 * f, mean_rate / 4), runs=runs))
             print(f"{cls}#{i:<2d} {what:60s} " + "  ".join(
                 f"{key}: {'failed' if r['error'] is None else format(r['error'], '.3f')}" for key, r in runs.items()))
     summary = summarise(rows)
