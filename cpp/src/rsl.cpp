@@ -176,7 +176,8 @@ Result learn_rsl(const SignalView& s, const std::vector<std::string>& names, con
   Eigen::VectorXd offset_prev = Eigen::VectorXd::Zero(C);
   bool fundamental_stable = false;
   double simulated = 0.0;
-  // Round 0 already replays a whole number of periods of the estimate: no seam.
+  // Round 0 replays the loop spliced at a whole number of periods of the estimate (the seam chosen
+  // by splice_loop).
   double loop_start = 0.0, loop_length = D;
   {
     const LoopWindow loop = splice_loop(taught, norm, estimate.period, fs, tune.splice);

@@ -7,7 +7,8 @@
 //              find_fundamental (+ snap_to_loop) -> freeze_pattern -> evaluate_round ->
 //              resuggest -> (tempo check, tempo.hpp) -> decide -> splice_loop
 //              (pcpg/metrics.hpp)
-// At the end:  choose_kept_round.
+// At the end:  plan_final_round -> (one more round on the recording's last whole periods) ->
+//              keep_final_round, or choose_kept_round when there is no final round.
 #pragma once
 
 #include <Eigen/Core>

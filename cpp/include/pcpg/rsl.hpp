@@ -7,8 +7,8 @@
 // moving channel at the harmonics of that estimate, replaying a whole number of its periods.
 // After each round the learned oscillators are assessed: those that converged to
 // one frequency are merged, those with negligible amplitude pruned, and the fundamental w_f is
-// identified as the largest frequency in the band of which every kept component (energy
-// weighted) is an integer multiple; its candidates are the kept frequencies, their integer
+// identified as the largest frequency in the band of which the kept components are integer
+// multiples, judged by their energy (a candidate explaining 95 %, then 80 %, then 50 % of it); its candidates are the kept frequencies, their integer
 // fractions and their pairwise differences. The frozen pattern of the round is compared with the
 // demonstration over the loop window. The next round keeps the survivors (warm start, snapped to
 // k w_f), makes the strongest k = 1 component the reference (or adds a reference at w_f with zero
@@ -198,11 +198,16 @@ struct RslOptions {
   double band_high = 2.0 * 3.14159265358979323846 * 5.0;  ///< highest fundamental (rad/s)
   /// Highest harmonic frequency (rad/s); <= 0: min(12 w_f, a quarter of the sampling rate).
   double harmonic_ceiling = 0.0;
-  int initial_oscillators = 8;   ///< per channel in round 0
+  /// Most harmonics of the estimate per channel in round 0; the round may add oscillators at the
+  /// estimate's integer fractions (RslTuning::first_round_subharmonics) when the recording repeats
+  /// better there, so round 0 can start more than this, and more than max_oscillators.
+  int initial_oscillators = 8;
   int max_oscillators = 16;      ///< per channel
   int max_rounds = 6;
   double tolerance = 0.05;       ///< waveform error (RMS / std) under which the loop may stop
-  double first_round_time = 0.0; ///< simulated s of round 0; <= 0: 30 periods of band_low
+  /// Simulated s of round 0; <= 0: like later rounds, round_periods estimated periods within
+  /// [min_round_time, max_round_time].
+  double first_round_time = 0.0;
   double round_periods = 100.0;  ///< length of later rounds in estimated periods
   double min_round_time = 20.0;  ///< s
   double max_round_time = 200.0; ///< s
