@@ -188,7 +188,14 @@ def _one_line_file(path: Path, unit: bytes, size: int) -> Path:
     return path
 
 
+def _warm_up_loading(d: Path) -> None:
+    """Load a tiny recording once, so that the loaders' own imports are not measured."""
+    with pytest.raises(pcpg.DemonstrationError):
+        pcpg.load_demonstration(_one_line_file(d / "tiny.csv", b"1 ", 10))
+
+
 def test_a_256_mib_file_of_one_line_is_refused_from_its_beginning(tmp_path):
+    _warm_up_loading(tmp_path)
     p = _one_line_file(tmp_path / "one-line.csv", b"1.5,", 256 * MiB)
     started = time.perf_counter()
     with _Peak() as peak, pytest.raises(pcpg.DemonstrationError, match=r"line 1: cannot tell the format.*64 KiB"):
@@ -204,12 +211,48 @@ def test_a_256_mib_file_of_one_line_is_refused_from_its_beginning(tmp_path):
        size=st.integers(2 * MiB, 12 * MiB), ending=st.sampled_from([b"", b"\n", b"\n1,2,3\n"]))
 def test_detection_of_any_long_first_line_is_bounded(unit, size, ending, tmp_path_factory):
     d = tmp_path_factory.mktemp("oneline")
+    _warm_up_loading(d)
     p = _one_line_file(d / "r.csv", unit, size)
     with open(p, "ab") as fh:
         fh.write(ending)
     with _Peak() as peak, pytest.raises(pcpg.DemonstrationError, match=r"line 1: cannot tell the format"):
         pcpg.load_demonstration(p)
     assert peak.bytes < 8 * MiB
+
+
+@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(size=st.integers(1 * MiB + 1, 8 * MiB), rows=st.integers(0, 30), fmt=st.sampled_from([None, "angles", "csv"]),
+       end=st.sampled_from([b"\n", b"\r\n", b"\r"]))
+def test_a_long_line_after_a_good_header_is_refused_before_it_is_split(size, rows, fmt, end, tmp_path_factory):
+    d = tmp_path_factory.mktemp("longline")
+    _warm_up_loading(d)
+    p = d / "r.csv"
+    with open(p, "wb") as fh:
+        fh.write(b"time,LShoulderPitch,LElbowRoll" + end)
+        for k in range(rows):
+            fh.write(f"{0.03 * k:.2f},0.1,-0.5".encode() + end)
+    with open(p, "ab") as fh:
+        fh.write((b"0.5," * (size // 4 + 1))[:size])
+    with _Peak() as peak, pytest.raises(pcpg.DemonstrationError, match=rf"line {rows + 2}: a line longer than 1024 KiB"):
+        pcpg.load_demonstration(p, format=fmt)
+    assert peak.bytes < size + 24 * MiB  # the file's bytes, read once, and the check's chunks
+
+
+def test_the_256_mib_line_with_a_format_given_costs_its_bytes_only(tmp_path):
+    p = tmp_path / "one.csv"
+    p.write_bytes(b"time,LShoulderPitch\n")
+    with open(p, "ab") as fh:
+        _one_line_file(tmp_path / "body", b"1.5,", 256 * MiB)
+        with open(tmp_path / "body", "rb") as body:
+            while chunk := body.read(4 * MiB):
+                fh.write(chunk)
+    (tmp_path / "body").unlink()
+    _warm_up_loading(tmp_path)
+    started = time.perf_counter()
+    with _Peak() as peak, pytest.raises(pcpg.DemonstrationError, match="line 2: a line longer than"):
+        pcpg.load_demonstration(p, format="angles")
+    assert peak.bytes < 256 * MiB + 24 * MiB
+    assert time.perf_counter() - started < 20.0
 
 
 def test_a_first_line_just_within_the_bound_is_still_read(tmp_path):

@@ -328,11 +328,14 @@ def read_bytes(path: str | os.PathLike, what: str = "file", *, max_bytes: int = 
                error: Callable[[str], Exception] | None = None) -> bytes:
     """Bytes of a regular file of at most ``max_bytes`` (checked before and while reading)."""
     make = error or (lambda message: OSError(message))
-    check_input_file(path, what, max_bytes=max_bytes, error=error)
+    st = check_input_file(path, what, max_bytes=max_bytes, error=error)
     p = os.fspath(path)
     try:
         with open(p, "rb") as fh:
-            data = fh.read(max_bytes + 1)
+            # the size first: read(n) sets n bytes aside before it reads (max_bytes for any file)
+            data = fh.read(st.st_size + 1)
+            if len(data) == st.st_size + 1:  # it grew since: read on, within the bound
+                data += fh.read(max_bytes + 1 - len(data))
     except OSError as exc:
         raise make(f"{p}: cannot read ({exc.strerror or exc})") from None
     if len(data) > max_bytes:

@@ -30,8 +30,8 @@ from ..demonstration import Demonstration
 from ..errors import DemonstrationError
 from ..formats import FORMAT_ALIASES, FORMATS
 from ..retarget import clip_to_limits, labels_mirrored, mirror_angles, retarget_arms, _swap_sides
-from ._common import (DETECT_BYTES, MAX_HEADER_CHARS, MIN_FRAMES, PointRecording, decode_head, decode_text, is_number,
-                      read_bytes, split_fields)
+from ._common import (DETECT_BYTES, MAX_HEADER_CHARS, MIN_FRAMES, PointRecording, check_line_lengths, decode_head,
+                      decode_text, is_number, read_bytes, split_fields)
 from .bvh import read_bvh
 from .kinect import N_COLUMNS, parse_kinect_v1
 from .c3d import is_c3d, parse_c3d
@@ -168,6 +168,7 @@ def _read(path, format):
     if not detected and is_c3d(raw) and b"\x00" in raw[:512]:
         raise DemonstrationError(f"this is a C3D file (binary), not {f} text; format='c3d' (--format c3d) reads it",
                                  path=path)
+    check_line_lengths(raw, path)  # before the text is split into lines and fields
     text = decode_text(raw, path)
     return f, text, None
 

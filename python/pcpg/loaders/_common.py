@@ -12,7 +12,7 @@ import numpy as np
 from ..errors import DemonstrationError
 
 __all__ = ["PointRecording", "read_text", "read_bytes", "decode_text", "decode_head", "parse_floats", "split_fields",
-           "MIN_FRAMES", "MAX_ABS_VALUE", "DETECT_BYTES", "MAX_HEADER_CHARS"]
+           "MIN_FRAMES", "MAX_ABS_VALUE", "DETECT_BYTES", "MAX_HEADER_CHARS", "MAX_LINE_BYTES", "check_line_lengths"]
 
 MIN_FRAMES = 10
 """Fewest frames a recording must hold (before and after cleaning)."""
@@ -94,12 +94,54 @@ def read_bytes(path, limit: int | None = None) -> bytes:
     want = MAX_INPUT_BYTES + 1 if limit is None else min(int(limit), MAX_INPUT_BYTES + 1)
     try:
         with open(p, "rb") as fh:
-            raw = fh.read(want)
+            # the size first: read(n) sets n bytes aside before it reads, 512 MiB for any recording
+            raw = fh.read(min(want, st.st_size + 1))
+            if len(raw) == st.st_size + 1 < want:  # it grew since: read on, within the bound
+                raw += fh.read(want - len(raw))
     except OSError as exc:
         raise DemonstrationError(f"cannot read file ({exc.strerror})", path=p) from None
     if len(raw) > MAX_INPUT_BYTES:
         raise DemonstrationError(f"larger than the {MAX_INPUT_BYTES // 2**20} MiB a recording may have", path=p)
     return raw
+
+
+#: Longest line of a text recording (bytes): a row of a thousand markers is some 30 kB. Checked
+#: on the bytes before the text is split into lines and fields (a 256 MB line split into fields
+#: took gigabytes).
+MAX_LINE_BYTES = 1024 * 1024
+
+
+def check_line_lengths(raw: bytes, path, limit: int = MAX_LINE_BYTES, chunk: int = 4 * 1024 * 1024) -> None:
+    """DemonstrationError naming the line when a line of ``raw`` (ended by ``\\n`` or ``\\r``) is
+    longer than ``limit`` bytes; looked at in chunks, so that it costs no copy of the file."""
+
+    def number(first: int) -> int:  # of the line starting at byte ``first``, counted as str.splitlines does
+        ends = 0
+        for at in range(0, first, chunk):
+            c = np.frombuffer(raw, dtype=np.uint8, count=min(chunk, first - at), offset=at)
+            ends += int(np.count_nonzero(c == 10)) + int(np.count_nonzero(c == 13))
+        crlf = sum(raw.count(b"\r\n", at, min(at + chunk + 1, first)) for at in range(0, first, chunk))
+        return ends - crlf + 1
+
+    def refuse(first: int, length: int | None):
+        size = f" ({length:,} bytes)" if length is not None else ""
+        raise DemonstrationError(f"a line longer than {limit // 1024} KiB{size}; no row of a recording pcpg reads is",
+                                 path=path, line=number(first))
+
+    start = 0  # offset of the current line's first byte
+    for offset in range(0, len(raw), chunk):
+        stop = min(offset + chunk, len(raw))
+        codes = np.frombuffer(raw, dtype=np.uint8, count=stop - offset, offset=offset)
+        ends = np.flatnonzero((codes == 10) | (codes == 13)) + offset
+        if ends.size:
+            firsts = np.concatenate([[start], ends[:-1] + 1])
+            lengths = ends - firsts
+            long = np.flatnonzero(lengths > limit)
+            if long.size:
+                refuse(int(firsts[long[0]]), int(lengths[long[0]]))
+            start = int(ends[-1]) + 1
+        if stop - start > limit:  # the line going on past this chunk, or the last one
+            refuse(start, None)
 
 
 def decode_head(raw: bytes, path, complete: bool) -> str:
