@@ -145,3 +145,29 @@ def test_the_thresholds_are_the_cores():
     assert metrics.STILL_AMPLITUDE == o.still_amplitude == pytest.approx(np.deg2rad(5.0))
     assert (metrics.LOST_RATIO, metrics.OVERSHOOT_RATIO, metrics.MAX_FIDELITY_RATIO) == (0.75, 1.33, 1.5)
     assert metrics.MIN_PERIODICITY == 0.4 and metrics.FIDELITY_BINS == 64 and metrics.FIDELITY_MAX_CYCLES == 200
+
+
+def test_every_threshold_is_documented_with_the_cores_default():
+    import re
+    from pathlib import Path
+
+    from pcpg import _core
+    root = Path(__file__).resolve().parents[1]
+    header = (root / "cpp" / "include" / "pcpg" / "fidelity.hpp").read_text()
+    body = header[header.index("struct FidelityOptions {"):]
+    body = body[:body.index("\n};")]
+    members = re.findall(r"^\s+(?:int|double)\s+(\w+)\s*=", body, re.M)
+    assert len(members) >= 13, members
+    doc = (root / "docs" / "methods.md").read_text()
+    section = doc[doc.index("## Cycle-by-cycle fidelity"):]
+    section = section[:section.index("\n## ", 5)]
+    documented = {}
+    for row in re.finditer(r"^\|([^|]+)\|\s*([^|]+?)\s*\|[^|]+\|\s*$", section, re.M):
+        names = re.findall(r"`(\w+)`", row.group(1))
+        values = [v.split(" (")[0] for v in row.group(2).split(", ")]
+        if names and len(names) == len(values):
+            documented.update(zip(names, values))
+    options = _core.FidelityOptions()
+    for name in members:
+        assert name in documented, f"docs/methods.md has no row for FidelityOptions::{name}"
+        assert float(documented[name]) == pytest.approx(getattr(options, name), rel=1e-3), name
