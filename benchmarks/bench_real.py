@@ -11,7 +11,13 @@ kept, and the wall time; then counts per class of recording and the targets:
 - every recording without a usable rhythm is refused with a reason that is true (one learned at
   the period its reference measured, though too weakly for the reference to trust it, is counted
   apart: ``learned_unusable_at_reference``);
-- rsl's count is at least fourier's and afs's.
+- rsl's count is at least fourier's and afs's;
+- cycle by cycle (pcpg.metrics.cycle_fidelity, each of the person's cycles time-normalised and
+  compared with the pattern's, against the person's own cycle-to-cycle variation), on every
+  trustworthy recording of 3 cycles or more: rsl's error within 1.5x the person's variation
+  (ratio <= MAX_FIDELITY_RATIO), every joint that carries the rhythm moved within 0.75-1.33 of the
+  person's amplitude (none lost or overshooting), and rsl's median cycle error no worse than the
+  Fourier fit's (the ``fourier`` method) over the same recordings.
 
 A refusal's reason is true when it says "too short" of a recording that holds fewer than two
 reference periods, "no periodic component" of one whose reference repeats weakly
@@ -35,7 +41,7 @@ from pathlib import Path
 import numpy as np
 
 import pcpg
-from pcpg.metrics import waveform_error
+from pcpg.metrics import LOST_RATIO, MAX_FIDELITY_RATIO, OVERSHOOT_RATIO, RATIO_CYCLES, cycle_fidelity, waveform_error
 
 ROOT = Path(__file__).resolve().parents[1]
 METHODS = ("rsl", "pool", "afs", "fourier")
@@ -65,6 +71,25 @@ def _error(pattern, demo):
         return None
 
 
+def _cycle(pattern, demo):
+    """The cycle-by-cycle measure of a pattern against the joints of the recording it drives, as
+    JSON-ready figures (joints by name); None when the recording holds less than one period."""
+    names = list(demo.joint_names)
+    try:
+        idx = [names.index(n) for n in pattern.channel_names]
+        f = cycle_fidelity(pattern, demo.time, demo.angles[:, idx])
+    except (ValueError, pcpg.PcpgError):
+        return None
+
+    def num(v):
+        return None if not np.isfinite(v) else float(v)
+
+    return dict(error=float(f.error), variation=num(f.variation), ratio=num(f.ratio), cycles=int(f.cycles),
+                period=float(f.period), drift=float(f.drift), carriers=f.names(f.carriers), lost=f.names(f.lost),
+                overshoot=f.names(f.overshoot), invented=f.names(f.invented), faithful=bool(f.faithful),
+                amplitude_ratio={f.channel_names[c]: num(f.amplitude_ratio[c]) for c in f.carriers})
+
+
 def _learn(demo, method, **options):
     start = time.perf_counter()
     try:
@@ -90,10 +115,11 @@ def evaluate_recording(path: Path, ref: dict, methods=METHODS) -> dict:
             period = float(result.pattern.period)
             entry.update(learned=True, period=period, period_error=abs(period / ref["period_s"] - 1),
                          within=abs(period / ref["period_s"] - 1) <= WITHIN,
-                         waveform_error=_error(result.pattern, demo))
+                         waveform_error=_error(result.pattern, demo), cycle=_cycle(result.pattern, demo))
             if method == "rsl":
                 fit, why, _ = _learn(demo, "fourier", period=period)
                 entry["fourier_at_rsl_period"] = _error(fit.pattern, demo) if fit is not None else None
+                entry["fourier_at_rsl_period_cycle"] = _cycle(fit.pattern, demo) if fit is not None else None
         row["methods"][method] = entry
     return row
 
@@ -121,8 +147,23 @@ def summarise(rows, methods=METHODS) -> dict:
             worst_ratio_to_fourier=float(max(ratio)) if ratio else None,
             within_1_1x_fourier=int(sum(q <= 1.1 for q in ratio)) if m == "rsl" else None,
             median_wall_time=float(np.median([x["wall_time"] for x in e + f])),
+            cycle=_cycle_summary(e),
         )
     rs = out["methods"].get("rsl")
+    if rs and "fourier" in out["methods"]:
+        # rsl against the fit on the recordings both learned within 5 % with RATIO_CYCLES cycles
+        both = [(r["methods"]["rsl"]["cycle"]["error"], r["methods"]["fourier"]["cycle"]["error"]) for r in learn
+                if _judged(r["methods"]["rsl"]) and _judged(r["methods"]["fourier"])]
+        rs["cycle"]["against_fourier"] = dict(
+            recordings=len(both), rsl_median_error=float(np.median([a for a, _ in both])) if both else None,
+            fourier_median_error=float(np.median([b for _, b in both])) if both else None)
+        # and against the fit at rsl's own period, on the recordings rsl was judged on
+        at = [(r["methods"]["rsl"]["cycle"]["error"], r["methods"]["rsl"]["fourier_at_rsl_period_cycle"]["error"])
+              for r in learn if _judged(r["methods"]["rsl"]) and r["methods"]["rsl"].get("fourier_at_rsl_period_cycle")]
+        rs["cycle"]["against_fourier_at_rsl_period"] = dict(
+            recordings=len(at), rsl_median_error=float(np.median([a for a, _ in at])) if at else None,
+            fourier_median_error=float(np.median([b for _, b in at])) if at else None,
+            rsl_better=int(sum(a <= b for a, b in at)))
     if rs:
         out["targets"] = {
             "rsl learns every trustworthy recording within 5 %": rs["learned_within"] == len(learn),
@@ -130,8 +171,48 @@ def summarise(rows, methods=METHODS) -> dict:
             "every unusable recording refused with a true reason": rs["refused_truly"] == len(refuse),
             "rsl count >= fourier's and afs's": all(rs["learned_within"] >= out["methods"][m]["learned_within"]
                                                   for m in ("fourier", "afs") if m in out["methods"]),
+            f"rsl cycle error <= {MAX_FIDELITY_RATIO}x the person's variation on every trustworthy recording of "
+            f"{RATIO_CYCLES}+ cycles": rs["cycle"]["within_ratio"] == rs["cycle"]["judged"] > 0,
+            f"every carrier within {LOST_RATIO}-{OVERSHOOT_RATIO} of the person's amplitude on those (rsl)":
+                rs["cycle"]["amplitude_kept"] == rs["cycle"]["judged"] > 0,
         }
+        vs = rs["cycle"].get("against_fourier")
+        if vs is not None:
+            out["targets"]["rsl median cycle error <= the fit's"] = bool(
+                vs["recordings"] and vs["rsl_median_error"] <= vs["fourier_median_error"])
     return out
+
+
+def _judged(entry) -> bool:
+    """Learned within 5 %, with a cycle measure of RATIO_CYCLES cycles or more."""
+    c = entry.get("cycle")
+    return bool(entry.get("within")) and c is not None and c["cycles"] >= RATIO_CYCLES
+
+
+def _cycle_summary(entries) -> dict:
+    """The cycle measure over one method's trustworthy recordings: of those learned within 5 %,
+    the ones with RATIO_CYCLES cycles or more are judged."""
+    judged = [x["cycle"] for x in entries if _judged(x)]
+    within = [x for x in entries if x.get("within")]
+    measured = [x["cycle"] for x in within if x.get("cycle") is not None]
+    return dict(
+        judged=len(judged),
+        # every recording learned within 5 % that holds a whole cycle, however few
+        measured=len(measured),
+        amplitude_kept_measured=int(sum(not c["lost"] and not c["overshoot"] for c in measured)),
+        fewer_cycles=int(sum(x.get("cycle") is not None and x["cycle"]["cycles"] < RATIO_CYCLES for x in within)),
+        not_measured=int(sum(x.get("cycle") is None for x in within)),
+        within_ratio=int(sum(c["ratio"] is not None and c["ratio"] <= MAX_FIDELITY_RATIO for c in judged)),
+        amplitude_kept=int(sum(not c["lost"] and not c["overshoot"] for c in judged)),
+        with_lost=int(sum(bool(c["lost"]) for c in judged)),
+        with_overshoot=int(sum(bool(c["overshoot"]) for c in judged)),
+        with_invented=int(sum(bool(c["invented"]) for c in judged)),
+        faithful=int(sum(c["faithful"] for c in judged)),
+        median_error=float(np.median([c["error"] for c in judged])) if judged else None,
+        median_variation=float(np.median([c["variation"] for c in judged])) if judged else None,
+        median_ratio=float(np.median([c["ratio"] for c in judged])) if judged else None,
+        worst_ratio=float(max(c["ratio"] for c in judged)) if judged else None,
+    )
 
 
 def evaluate(shared: Path, methods=METHODS, progress=None):
@@ -166,6 +247,51 @@ def markdown(rows, summary, methods=METHODS) -> str:
                 cells.append("refused" + ("" if e["reason_true"] else " ✗"))
         mark = "" if r["trustworthy"] else " (no usable rhythm)"
         lines.append(f"| {r['recording']}{mark} | {r['reference_period']:.3f} | " + " | ".join(cells) + " |")
+    lines += ["", f"Cycle by cycle (pcpg.metrics.cycle_fidelity) on the trustworthy recordings learned within 5 % "
+                  f"with {RATIO_CYCLES}+ cycles: error / the person's variation = ratio (faithful: ratio <= "
+                  f"{MAX_FIDELITY_RATIO}, no joint lost, overshooting or invented).", "",
+              "| method | judged | ratio <= " + f"{MAX_FIDELITY_RATIO}" + " | carriers' amplitude kept | with lost | "
+              "with overshoot | with invented | faithful | median error | median variation | median ratio | worst ratio |",
+              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for m in methods:
+        c = summary["methods"][m]["cycle"]
+        med = ["–" if c[k] is None else f"{c[k]:.3f}" for k in ("median_error", "median_variation", "median_ratio")]
+        worst = "–" if c["worst_ratio"] is None else f"{c['worst_ratio']:.2f}"
+        lines.append(f"| `{m}` | {c['judged']} | {c['within_ratio']} | {c['amplitude_kept']} | {c['with_lost']} | "
+                     f"{c['with_overshoot']} | {c['with_invented']} | {c['faithful']} | " + " | ".join(med) +
+                     f" | {worst} |")
+    vs = summary["methods"].get("rsl", {}).get("cycle", {}).get("against_fourier")
+    if vs and vs["recordings"]:
+        lines += ["", f"On the {vs['recordings']} recordings both rsl and the Fourier fit were judged on: median cycle "
+                      f"error rsl {vs['rsl_median_error']:.3f}, the fit {vs['fourier_median_error']:.3f}."]
+    at = summary["methods"].get("rsl", {}).get("cycle", {}).get("against_fourier_at_rsl_period")
+    if at and at["recordings"]:
+        lines += ["", f"Against the fit at rsl's own period, on the {at['recordings']} recordings rsl was judged on: "
+                      f"median cycle error rsl {at['rsl_median_error']:.3f}, the fit {at['fourier_median_error']:.3f}; "
+                      f"rsl no worse on {at['rsl_better']}."]
+    lines += ["", "| recording | cycles | person's variation (rsl's alignment) | " + " | ".join(f"{m} error (ratio)" for m in methods) +
+              " | rsl lost / overshoot / invented |", "|---|---|---|" + "---|" * len(methods) + "---|"]
+    for r in rows:
+        if not r["trustworthy"]:
+            continue
+        rc = r["methods"].get("rsl", {}).get("cycle") or next(
+            (e["cycle"] for e in r["methods"].values() if e.get("cycle")), None)
+        if rc is None:
+            continue
+        var = "–" if rc["variation"] is None else f"{rc['variation']:.3f}"
+        cells = []
+        for m in methods:
+            c = r["methods"][m].get("cycle")
+            if c is None:
+                cells.append("–")
+            else:
+                ratio = "–" if c["ratio"] is None else f"{c['ratio']:.2f}"
+                cells.append(f"{c['error']:.3f} ({ratio}){'' if c['faithful'] else ' ✗'}")
+        flags = "–"
+        if r["methods"].get("rsl", {}).get("cycle"):
+            c = r["methods"]["rsl"]["cycle"]
+            flags = " / ".join(", ".join(c[k]) or "–" for k in ("lost", "overshoot", "invented"))
+        lines.append(f"| {r['recording']} | {rc['cycles']} | {var} | " + " | ".join(cells) + f" | {flags} |")
     return "\n".join(lines) + "\n"
 
 
