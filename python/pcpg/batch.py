@@ -528,7 +528,8 @@ def learn_batch(directory, output_dir, *, method: str | None = None, options: An
     BatchError
         The folders overlap, the output folder holds other files, or no recording was found.
     PcpgError
-        ``directory`` is missing or not a folder, ``workers`` or ``timeout`` is out of range.
+        ``directory`` is missing or not a folder, ``timeout`` is out of range; ``workers`` out
+        of range is an :class:`~pcpg.errors.OptionError` (a PcpgError).
     TypeError
         ``workers`` is not a whole number, ``progress`` neither a bool, None nor a stream.
 
@@ -544,7 +545,7 @@ def learn_batch(directory, output_dir, *, method: str | None = None, options: An
     started = time.perf_counter()
     directory = Path(directory)
     output_dir = Path(output_dir)
-    from .errors import BatchError, InputFileError, PcpgError
+    from .errors import BatchError, InputFileError, OptionError, PcpgError
 
     from .options import resolve_options
 
@@ -561,7 +562,7 @@ def learn_batch(directory, output_dir, *, method: str | None = None, options: An
         if isinstance(workers, bool) or not isinstance(workers, int) and not hasattr(workers, "__index__"):
             raise TypeError(f"workers must be a whole number of worker processes, got {type(workers).__name__}")
         if not 1 <= int(workers) <= limit:
-            raise PcpgError(f"workers must be from 1 to {limit} (the number of CPUs here: each worker is a process "
+            raise OptionError(f"workers must be from 1 to {limit} (the number of CPUs here: each worker is a process "
                             f"that learns one recording at a time on a CPU), got {int(workers)}")
         workers = int(workers)
     if not (progress is None or isinstance(progress, bool) or callable(getattr(progress, "write", None))):

@@ -23,9 +23,7 @@ import contextlib
 import json
 import math
 import os
-import shutil
 import sys
-import tempfile
 import time
 import traceback
 from pathlib import Path
@@ -204,12 +202,6 @@ def atomic_directory(path: str | os.PathLike) -> Iterator[Path]:
 
     with _atomic_directory(check_output_directory(path)) as tmp:
         yield tmp
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
 
 
 class _UserError(Exception):
