@@ -392,6 +392,23 @@ def test_deep_provenance_given_to_from_components_is_a_pattern_error(depth):
         _arm_pattern(provenance={"source": deep})
 
 
+def test_a_joint_map_file_that_is_deep_json_or_a_fifo_is_a_usage_error(tmp_path, capsys):
+    rec = _wave_csv(tmp_path / "w.csv")
+    deep = tmp_path / "map.json"
+    deep.write_text(_nested(200000))
+    with pytest.raises(SystemExit) as info:
+        main(["learn", str(rec), "-o", str(tmp_path / "p.json"), "--joint-map", str(deep)])
+    assert info.value.code == 2
+    err = capsys.readouterr().err
+    assert "--joint-map" in err and "nested too deeply" in err and "Traceback" not in err
+    fifo = tmp_path / "fifo.json"
+    os.mkfifo(fifo)
+    code = (f"import sys; from pcpg.cli import main\n"
+            f"sys.exit(main(['learn', {str(rec)!r}, '-o', {str(tmp_path / 'q.json')!r}, '--joint-map', {str(fifo)!r}]))")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)  # would block
+    assert r.returncode == 2 and "FIFO" in r.stderr, r.stderr
+
+
 def test_a_deep_manifest_is_not_a_manifest(one_recording, tmp_path, no_cluster):
     out = tmp_path / "o"
     out.mkdir()

@@ -416,14 +416,13 @@ def loader_options(args) -> dict:
 def _joint_map(text: str) -> dict:
     """``NAME=POINT,NAME=POINT`` or the path of a JSON object of the same; the points are checked
     by the loader (its message names the entry)."""
-    import json
-    from pathlib import Path
+    from ._files import loads_json, read_bytes
 
     if text.lower().endswith(".json"):
-        try:
-            value = json.loads(Path(text).read_text(encoding="utf-8"))
-        except OSError as exc:
-            raise argparse.ArgumentTypeError(f"cannot read {text}: {exc.strerror or exc}") from None
+        try:  # a regular file of at most 1 MiB (a FIFO would block), JSON of any depth refused cleanly
+            value = loads_json(read_bytes(text, "joint map", max_bytes=2**20).decode("utf-8"))
+        except OSError as exc:  # read_bytes's own messages name the file
+            raise argparse.ArgumentTypeError(f"cannot read {text}: {exc.strerror}" if exc.strerror else str(exc)) from None
         except ValueError as exc:
             raise argparse.ArgumentTypeError(f"{text} is not JSON: {exc}") from None
         if not isinstance(value, dict):
