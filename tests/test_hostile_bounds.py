@@ -238,6 +238,21 @@ def test_a_long_line_after_a_good_header_is_refused_before_it_is_split(size, row
     assert peak.bytes < size + 24 * MiB  # the file's bytes, read once, and the check's chunks
 
 
+def test_a_long_line_in_a_bvh_file_is_refused_before_it_is_split(tmp_path):
+    from pcpg.testing.recordings import write_bvh
+
+    ang = np.zeros((60, 4)) + 0.3 * np.sin(np.linspace(0, 12, 60))[:, None]
+    p = tmp_path / "take.bvh"
+    write_bvh(p, ang, ang)
+    lines = p.read_text().splitlines()
+    lines[-1] = " ".join([lines[-1]] * (2 * MiB // len(lines[-1])))  # a frame line of 2 MiB
+    p.write_text("\n".join(lines) + "\n")
+    _warm_up_loading(tmp_path)
+    with _Peak() as peak, pytest.raises(pcpg.DemonstrationError, match=rf"line {len(lines)}: a line longer than"):
+        pcpg.load_demonstration(p)
+    assert peak.bytes < 3 * MiB + 24 * MiB
+
+
 def test_the_256_mib_line_with_a_format_given_costs_its_bytes_only(tmp_path):
     p = tmp_path / "one.csv"
     p.write_bytes(b"time,LShoulderPitch\n")

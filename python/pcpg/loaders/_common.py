@@ -57,7 +57,9 @@ class PointRecording:
 def read_text(path) -> str:
     """Text of ``path``; DemonstrationError for a missing, unreadable, binary or empty file."""
     p = os.fspath(path)
-    return decode_text(read_bytes(p), p)
+    raw = read_bytes(p)
+    check_line_lengths(raw, p)
+    return decode_text(raw, p)
 
 
 #: Bytes of a recording's beginning that format detection reads (1 MiB): the format shows in the
