@@ -29,9 +29,14 @@
 //   variation  = sqrt(sum_c sum_{k,i} (X_k - Xbar)^2 / ((N - 1) bins) / sum_c sigma_c^2)
 // with P the pattern's cycle and Xbar the mean aligned cycle: each joint counts by how much it
 // moves, in the signals' own units, as in cycle_error without weights. Because
-// error^2 = (N - 1) / N variation^2 + mean_i (Xbar - P)^2 / sum sigma^2, no single cycle scores
-// below sqrt((N - 1) / N) variation: the person's cycle-to-cycle variation is the floor, and a
-// pattern as good as the person's own average cycle has ratio = error / variation near 1.
+//   error^2 = (N - 1) / N variation^2 + sum_c mean_i (Xbar_c - P_c)^2 / sum_c sigma_c^2,
+// no single cycle scores below sqrt((N - 1) / N) variation: the person's cycle-to-cycle variation
+// is the floor, and a pattern as good as the person's own average cycle has
+// ratio = error / variation near 1 (the boundaries are fitted to the pattern, so this holds for
+// the alignment found, not for any other).
+//
+// Cost: the table of candidate cycles is (window / T) * steps_per_period * (max_cycle -
+// min_cycle) * steps_per_period * bins * judged joints; for 200 cycles of 26 joints, about 1.5 s.
 #pragma once
 
 #include <Eigen/Core>
