@@ -554,3 +554,27 @@ def test_a_failure_with_the_arms_stiff_ramps_down_and_says_so(robot, mode):
     final = _final_pose(robot, names)
     start = start_pose(pattern)
     assert [final[n] for n in names] == pytest.approx([start[n] for n in names], abs=1e-6)
+
+
+@pytest.mark.parametrize("fundamental", [1e-300, 1e-6, 6.3e-6, 0.05])
+def test_a_pattern_too_slow_to_check_is_refused_before_anything_is_allocated(tmp_path, fundamental):
+    import tracemalloc
+
+    import pcpg
+    from pcpg.errors import SimulationError
+    from pcpg.nao_runner import RunOptions, plan
+
+    base = make_pattern()
+    slow = pcpg.Pattern.from_components(fundamental, {n: (float(base.offsets[i]), base.components(i))
+                                                      for i, n in enumerate(base.channel_names)})
+    tracemalloc.start()
+    try:
+        with pytest.raises(SimulationError, match="at most 60 s can be checked"):
+            plan(slow, RunOptions(mode="stream"))
+        assert tracemalloc.get_traced_memory()[1] < 64 * 2**20
+    finally:
+        tracemalloc.stop()
+    path = tmp_path / "slow.json"
+    slow.save(path)
+    r = run_nao(path, "--dry-run", tmp_path / "plan.json", "--mode", "stream", timeout=120)
+    assert r.returncode == 1 and "at most 60 s can be checked" in r.stderr and "internal error" not in r.stderr

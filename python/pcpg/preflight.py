@@ -185,14 +185,19 @@ def check(pattern, speed: float = 1.0, amplitude: float = 1.0, *, drumsticks: bo
     collisions : bool
         Run the self-collision sweep (the limits are always checked).
     """
+    from .errors import SimulationError
     from .sim import metrics as _m
-    from .sim.simulate import JOINTS, _channel_index, make_arms
+    from .sim.simulate import JOINTS, MAX_PERIOD, _channel_index, make_arms
 
     index = _channel_index(pattern)
     speed = float(speed)
     amplitude = float(amplitude)
     w = pattern.fundamental * speed
     period = 2 * math.pi / w if w > 0 else math.inf
+    if not period <= MAX_PERIOD:  # the sweep is sized by the period: refuse before allocating
+        raise SimulationError(f"pre-flight check: the pattern's cycle lasts {period:.3g} s at speed x{speed:g}; "
+                              f"at most {MAX_PERIOD:g} s can be checked (and played): raise the speed or give a "
+                              f"faster pattern")
     report = PreflightReport(speed=speed, amplitude=amplitude, period_s=float(period))
     held = _held(hold)
     n = sweep_rate(period)
