@@ -109,6 +109,17 @@ def test_summary_files(first_run):
         rows = list(csv.DictReader(fh))
     assert {r["recording"]: r["status"] for r in rows}["still.csv"] == "failed"
     assert "still.csv" in report.table() and "3 learned" in report.table()
+    # the cycle fidelity pcpg learn prints, against the recording as the batch loaded it
+    from pcpg.fidelity import judge
+
+    by = {i.recording: i for i in report.items}
+    for name in GOOD:
+        it = by[name]
+        fid = judge(pcpg.Pattern.load(out / it.pattern), pcpg.load_demonstration(d / name))
+        assert it.fidelity_error == pytest.approx(fid.error) and it.faithful == fid.faithful
+        assert {r["recording"]: r for r in rows}[name]["fidelity_error"] == str(it.fidelity_error)
+    assert by["takes/drumming_again.txt"].fidelity_error == by["drumming.kinect.txt"].fidelity_error
+    assert "fidelity" in report.table().splitlines()[0]
 
 
 def test_a_second_run_does_no_work(first_run):
@@ -117,6 +128,12 @@ def test_a_second_run_does_no_work(first_run):
     again = learn_batch(d, out, workers=2, progress=False, **SAME_AS_CLI)
     assert again.computed == 0 and again.workers == 0  # not even a cluster was started
     assert again.learned == 0 and again.up_to_date == len(GOOD) and len(again.failed) == len(BAD)
+    first = {i.recording: i for i in report.items}
+    for i in again.items:  # the figures of a reused pattern come from the manifest, the fidelity too
+        if i.status == "up to date":
+            assert (i.fidelity_error, i.fidelity_ratio, i.faithful) == (
+                first[i.recording].fidelity_error, first[i.recording].fidelity_ratio, first[i.recording].faithful)
+            assert i.fidelity_error is not None
     assert {p: p.stat().st_mtime_ns for p in out.rglob("*.pattern.json")} == before
     # a glob picks recordings
     some = learn_batch(d, out, workers=2, progress=False, pattern="takes/*.csv", **SAME_AS_CLI)

@@ -69,6 +69,11 @@ class BatchItem:
         For a failure: whether a rerun tries again (False when the data is at fault).
     pattern : str or None
         Pattern file relative to the output directory.
+    fidelity_error, fidelity_ratio, faithful, warning
+        How the robot moves against the person, cycle by cycle (:func:`pcpg.metrics.cycle_fidelity`,
+        as ``pcpg learn`` shows it): the error, its ratio to the person's own cycle-to-cycle
+        variation, whether the pattern is faithful, and the warnings (:func:`pcpg.fidelity.warnings`,
+        "; "-joined) when it is not. None when the recording holds less than one period.
     """
 
     recording: str
@@ -81,9 +86,16 @@ class BatchItem:
     fundamental_hz: float | None = None
     joints: int | None = None
     components: int | None = None
-    error: float | None = None
+    fidelity_error: float | None = None
+    fidelity_ratio: float | None = None
+    faithful: bool | None = None
+    warning: str = ""
     learn_time_s: float | None = None
     frames: int | None = None
+
+
+#: The figures of a learned recording, in the manifest, the summary and the items.
+_FIGURES = ("fundamental_hz", "joints", "components", "fidelity_error", "fidelity_ratio", "faithful", "warning")
 
 
 @dataclass
@@ -148,15 +160,17 @@ class BatchReport:
 
     def table(self) -> str:
         """The summary table as text."""
-        head = ["recording", "status", "Hz", "joints", "comps", "error", "time s", "note"]
+        head = ["recording", "status", "Hz", "joints", "comps", "fidelity", "x var.", "time s", "note"]
         rows = []
         for i in self.items:
             note = i.reason if i.status == FAILED else (f"= {i.duplicate_of}" if i.duplicate_of else "")
+            if i.status != FAILED and i.warning:
+                note = (note + "; " if note else "") + i.warning
             rows.append([i.recording, i.status, _fmt(i.fundamental_hz, "{:.3f}"), _fmt(i.joints, "{}"),
-                         _fmt(i.components, "{}"), _fmt(i.error, "{:.3f}"), _fmt(i.learn_time_s, "{:.1f}"),
-                         one_line(note)[:100]])
+                         _fmt(i.components, "{}"), _fmt(i.fidelity_error, "{:.3f}"), _fmt(i.fidelity_ratio, "{:.2f}"),
+                         _fmt(i.learn_time_s, "{:.1f}"), one_line(note)[:100]])
         widths = [max(len(h), *(len(r[k]) for r in rows)) if rows else len(h) for k, h in enumerate(head)]
-        left = {0, 1, 7}
+        left = {0, 1, 8}
         fmt = lambda cells: "  ".join(c.ljust(widths[k]) if k in left else c.rjust(widths[k])
                                       for k, c in enumerate(cells)).rstrip()
         t = self.totals()
@@ -226,8 +240,21 @@ def learn_recording(name: str, data: bytes, load_options: dict, learn_options: d
     if timeout is not None and time.perf_counter() - started > timeout:  # a method without progress reports
         return _timed_out(timeout, time.perf_counter() - started)
     p = result.pattern
-    return {"status": LEARNED, "pattern_json": p.to_json(), **_figures(p, result.rounds),
+    return {"status": LEARNED, "pattern_json": p.to_json(), **_figures(p), **_fidelity(p, demo),
             "learn_time_s": time.perf_counter() - started, "frames": demo.n_frames}
+
+
+def _fidelity(p, demo) -> dict:
+    """The cycle fidelity of a pattern against the demonstration it was learned from, as pcpg learn
+    shows it (:mod:`pcpg.fidelity`)."""
+    from . import fidelity
+
+    judged = fidelity.judge(p, demo)
+    if judged is None:
+        return {"fidelity_error": None, "fidelity_ratio": None, "faithful": None, "warning": ""}
+    return {"fidelity_error": _number(judged.error), "fidelity_ratio": _number(judged.ratio),
+            "faithful": bool(judged.faithful),
+            "warning": "; ".join(fidelity.warnings(judged, p.channel_names, demo.cleaning))}
 
 
 def _timed_out(timeout: float, spent: float | None = None) -> dict:
@@ -243,14 +270,10 @@ def _number(value) -> float | None:
     return value if value == value and abs(value) != float("inf") else None
 
 
-def _figures(p, rounds) -> dict:
-    """The summary figures of a pattern: fundamental in Hz, joints, components, kept round's error."""
-    from .learned import kept_round
-
-    kept = kept_round(rounds)
-    error = _number(kept.get("error")) if kept is not None else None
+def _figures(p) -> dict:
+    """The summary figures of a pattern itself: fundamental in Hz, joints, components."""
     return {"fundamental_hz": p.frequency_hz, "joints": p.n_channels,
-            "components": int(sum(len(p.components(c)) for c in range(p.n_channels))), "error": error}
+            "components": int(sum(len(p.components(c)) for c in range(p.n_channels)))}
 
 
 def _figures_from_file(path: Path) -> dict:
@@ -263,7 +286,7 @@ def _figures_from_file(path: Path) -> dict:
         prov = p.provenance
     except (PcpgError, OSError, ValueError):
         return {}
-    out = _figures(p, prov.get("rounds") if isinstance(prov, dict) else None)
+    out = _figures(p)  # the fidelity needs the recording: it comes from the manifest
     src = prov.get("source") if isinstance(prov, dict) else None
     if isinstance(src, dict) and isinstance(src.get("frames"), int) and not isinstance(src.get("frames"), bool):
         out["frames"] = src["frames"]
@@ -472,8 +495,10 @@ def _manifest_entries(doc) -> dict | None:
 def _entry_figures(entry: dict) -> dict:
     """Figures of a manifest entry, each a number of the right kind or None."""
     out = {}
-    for k in ("fundamental_hz", "error", "learn_time_s"):
+    for k in ("fundamental_hz", "fidelity_error", "fidelity_ratio", "learn_time_s"):
         out[k] = _number(entry.get(k))
+    out["faithful"] = entry.get("faithful") if isinstance(entry.get("faithful"), bool) else None
+    out["warning"] = entry.get("warning") if isinstance(entry.get("warning"), str) else ""
     for k in ("joints", "components", "frames"):
         v = entry.get(k)
         out[k] = v if isinstance(v, int) and not isinstance(v, bool) and v >= 0 else None
@@ -616,8 +641,8 @@ def learn_batch(directory, output_dir, *, method: str | None = None, options: An
                 # an earlier run stopped before its manifest held this pattern: read the pattern
                 figures = {**figures, **{k: v for k, v in _figures_from_file(pattern_file).items() if v is not None}}
             items[rel] = BatchItem(str(rel), UP_TO_DATE, sha, pattern=str(names[rel]),
-                                   **{k: figures.get(k) for k in ("fundamental_hz", "joints", "components", "error",
-                                                                  "learn_time_s", "frames")})
+                                   **{k: figures.get(k) for k in (*_FIGURES, "learn_time_s", "frames")
+                                      if figures.get(k) is not None})
             continue
         timed_out = _number(entry.get("timed_out"))
         if (entry.get("status") == FAILED and not entry.get("retry", True) and entry.get("sha256") == sha
@@ -665,7 +690,7 @@ def learn_batch(directory, output_dir, *, method: str | None = None, options: An
         it = items[rel]
         if it.status == DUPLICATE:
             first = items[Path(it.duplicate_of)]
-            for k in ("pattern", "fundamental_hz", "joints", "components", "error", "frames"):
+            for k in ("pattern", *_FIGURES, "frames"):
                 setattr(it, k, getattr(first, k))
             if first.status == FAILED:
                 it.reason = f"as {it.duplicate_of}: {first.reason}"
@@ -733,8 +758,7 @@ def _settle(rel: Path, sha: str, out: dict, pattern_file: Path, pattern_name: st
                          retry=bool(out.get("retry", True)), learn_time_s=out.get("learn_time_s"))
     _write_atomic(pattern_file, out["pattern_json"])
     return BatchItem(str(rel), LEARNED, sha, pattern=pattern_name,
-                     **{k: out.get(k) for k in ("fundamental_hz", "joints", "components", "error", "learn_time_s",
-                                                "frames")})
+                     **{k: out.get(k) for k in (*_FIGURES, "learn_time_s", "frames") if out.get(k) is not None})
 
 
 def _entry(item: BatchItem, key: str, timed_out: float | None = None) -> dict:
