@@ -106,7 +106,7 @@ def test_the_figures_are_those_of_a_numpy_reference_of_the_same_alignment():
     np.testing.assert_allclose(f.error, np.sqrt((rms[:2] ** 2).sum() / sigma2.sum()), rtol=1e-3)
     spread = ((X - X.mean(axis=0)) ** 2).sum(axis=(0, 1))[:2] / ((f.cycles - 1) * 48)
     np.testing.assert_allclose(f.variation, np.sqrt(spread.sum() / sigma2.sum()), rtol=1e-2)
-    np.testing.assert_allclose(f.person_amplitude[:2], np.median(np.ptp(X, axis=1), axis=0)[:2], rtol=1e-3)
+    np.testing.assert_allclose(f.person_amplitude[:2], np.ptp(X.mean(axis=0), axis=0)[:2], rtol=1e-3)
     np.testing.assert_allclose(f.pattern_amplitude, np.ptp(P, axis=0), rtol=1e-9, atol=1e-12)
     assert f.period == pytest.approx((b[-1] - b[0]) / f.cycles)
 
@@ -171,3 +171,13 @@ def test_every_threshold_is_documented_with_the_cores_default():
     for name in members:
         assert name in documented, f"docs/methods.md has no row for FidelityOptions::{name}"
         assert float(documented[name]) == pytest.approx(getattr(options, name), rel=1e-3), name
+
+
+def test_the_recordings_noise_does_not_make_the_persons_exact_cycle_look_lost():
+    """Sensor noise widens every single cycle's peak-to-peak; the person's amplitude is that of
+    their mean aligned cycle, so the exact pattern keeps a ratio of about 1 on a noisy take (by the
+    median per-cycle peak-to-peak, 0.1 rad of noise gave 0.91 and 0.87 here)."""
+    t, x = _recording(40.0, rate=30.0, noise=0.1)
+    f = cycle_fidelity(_pattern(), t, x)
+    assert set(f.carriers) == {0, 1} and not f.lost and not f.overshoot
+    np.testing.assert_allclose(f.amplitude_ratio[:2], 1.0, atol=0.05)

@@ -14,15 +14,6 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr int kSub = 4;  // grid points per candidate step
 
-double median(std::vector<double> v) {
-  if (v.empty()) return kNaN;
-  const size_t m = v.size() / 2;
-  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(m), v.end());
-  double x = v[m];
-  if (v.size() % 2 == 0) x = 0.5 * (x + *std::max_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(m)));
-  return x;
-}
-
 /// The recording on the grid and the pattern's cycle, and the cost of a cycle between two times.
 struct Aligner {
   Eigen::MatrixXd grid;     // (C, n): column q at start + q h
@@ -338,7 +329,6 @@ Result cycle_fidelity(const Pattern& pattern, const SignalView& s, const Fidelit
     for (const auto& x : X) mean += x.col(c).sum();
     mean /= static_cast<double>(N) * bins;
     double sigma2 = 0.0, err2 = 0.0, spread2 = 0.0;
-    std::vector<double> p2p(static_cast<size_t>(N));
     for (int k = 0; k < N; ++k) {
       const auto col = X[static_cast<size_t>(k)].col(c);
       sigma2 += (col.array() - mean).square().sum();
@@ -346,13 +336,15 @@ Result cycle_fidelity(const Pattern& pattern, const SignalView& s, const Fidelit
       err2 += e;
       if (judged[cs]) per_cycle[static_cast<size_t>(k)] += e;
       spread2 += (col - f.person_cycle.col(c)).squaredNorm();
-      p2p[static_cast<size_t>(k)] = col.maxCoeff() - col.minCoeff();
     }
     sigma2 /= static_cast<double>(N) * bins;
     err2 /= static_cast<double>(N) * bins;
     spread2 = N > 1 ? spread2 / (static_cast<double>(N - 1) * bins) : kNaN;
     f.channel_rms[cs] = std::sqrt(err2);
-    f.person_amplitude[cs] = median(p2p);
+    // The amplitude of the person's mean aligned cycle: the cycles are aligned one by one, so a
+    // drifting tempo does not shrink it, and the recording's noise averages out (a single cycle's
+    // peak-to-peak holds the noise's extremes: 8.9 deg against 6.8 deg for a Kinect elbow yaw).
+    f.person_amplitude[cs] = f.person_cycle.col(c).maxCoeff() - f.person_cycle.col(c).minCoeff();
     f.pattern_amplitude[cs] = al.cycle.col(c).maxCoeff() - al.cycle.col(c).minCoeff();
     if (judged[cs] && sigma2 > 0.0) {
       f.channel_error[cs] = std::sqrt(err2 / sigma2);

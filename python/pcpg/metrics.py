@@ -285,7 +285,9 @@ class CycleFidelity:
     channel_rms : ndarray, shape (C,)
         Per joint: RMS difference in the signals' own units (rad for joint angles).
     person_amplitude : ndarray, shape (C,)
-        Median over the cycles of each cycle's peak-to-peak.
+        The peak-to-peak of the person's mean aligned cycle (``person_cycle``): the cycles are
+        aligned one by one, so a drifting tempo does not shrink it, and noise, which every single
+        cycle's peak-to-peak holds, averages out.
     pattern_amplitude : ndarray, shape (C,)
         The pattern cycle's peak-to-peak (at the same phases).
     amplitude_ratio : ndarray, shape (C,)

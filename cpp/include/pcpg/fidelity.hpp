@@ -64,7 +64,7 @@ struct FidelityOptions {
   /// ratio = error / max(variation, variation_floor): a person steadier than this (a generated
   /// signal) is judged against the measure's own resolution, not against 0.
   double variation_floor = 0.01;
-  /// A joint whose median per-cycle peak-to-peak is below this is still in the person (5 deg).
+  /// A joint whose person_amplitude is below this is still in the person (5 deg).
   double still_amplitude = 5.0 * kPi / 180.0;
   /// A moving joint carries the rhythm when its autocorrelation one mean period later reaches this.
   double min_periodicity = 0.4;
@@ -99,7 +99,10 @@ struct CycleFidelity {
   std::vector<double> channel_variation;
   /// Per channel: RMS(X - P) over every cycle and phase, in the signals' own units.
   std::vector<double> channel_rms;
-  std::vector<double> person_amplitude;   ///< median over the cycles of each cycle's peak-to-peak
+  /// The peak-to-peak of the person's mean aligned cycle (person_cycle): aligned cycle by cycle,
+  /// so neither a drifting tempo nor the recording's noise (which a single cycle's peak-to-peak
+  /// holds) biases it.
+  std::vector<double> person_amplitude;
   std::vector<double> pattern_amplitude;  ///< the pattern cycle's peak-to-peak (the same phases)
   std::vector<double> amplitude_ratio;    ///< pattern / person; NaN for a still joint
   /// The pattern's channel relative to the person's mean aligned cycle (rad in (-pi, pi]; > 0: the
