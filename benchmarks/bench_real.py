@@ -228,13 +228,16 @@ def evaluate(shared: Path, methods=METHODS, progress=None):
 
 def markdown(rows, summary, methods=METHODS) -> str:
     lines = ["| method | trustworthy recordings learned within 5 % | unusable ones refused with a true reason | "
-             "median period error | median waveform error | median wall time |", "|---|---|---|---|---|---|"]
+             "median period error | median cycle error (x the person's variation) | faithful, of those of "
+             f"{RATIO_CYCLES}+ cycles | median wall time |", "|---|---|---|---|---|---|---|"]
     for m in methods:
         s = summary["methods"][m]
         pe = "–" if s["median_period_error"] is None else f"{100 * s['median_period_error']:.1f} %"
-        we = "–" if s["median_waveform_error"] is None else f"{s['median_waveform_error']:.3f}"
+        c = s["cycle"]
+        ce = "–" if c["median_error"] is None else f"{c['median_error']:.3f} (x{c['median_ratio']:.2f})"
         lines.append(f"| `{m}` | {s['learned_within']}/{summary['trustworthy']} | "
-                     f"{s['refused_truly']}/{summary['unusable']} | {pe} | {we} | {s['median_wall_time']:.2f} s |")
+                     f"{s['refused_truly']}/{summary['unusable']} | {pe} | {ce} | {c['faithful']}/{c['judged']} | "
+                     f"{s['median_wall_time']:.2f} s |")
     lines += ["", "| recording | reference (s) | " + " | ".join(methods) + " |", "|---|---|" + "---|" * len(methods)]
     for r in rows:
         cells = []

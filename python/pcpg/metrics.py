@@ -9,7 +9,7 @@ repeating itself one period later, sample by sample (also the core's): the loade
 a sliding period to find the rhythmic segment, the learner over the whole signal (its periodicity).
 
 :func:`waveform_error` is how well a learned Pattern reproduces one cycle of a recording
-(DESIGN.md, "Measuring how well a pattern was learned"); the real-recording benchmark judges
+(docs/design.md, "Measuring how well a pattern was learned"); the real-recording benchmark judges
 every method by it. :func:`cycle_error` is its core, one cycle of a pattern against a reference
 cycle given on a phase grid: the tests and the benchmarks on generated signals use it with the
 clean signal as the reference.

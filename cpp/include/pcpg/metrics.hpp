@@ -9,7 +9,7 @@
 // The period comes from the autocorrelation of the recording on a uniform grid, not from the
 // spectrum of the recording replayed as a loop: a loop of length D has spectral lines at
 // multiples of 1/D that a short recording's rhythm cannot outweigh, and an oscillator started
-// from the band locks onto them (DESIGN.md, "Real recordings"). Every moving channel contributes
+// from the band locks onto them (docs/design.md, "Real recordings"). Every moving channel contributes
 // its own normalised autocorrelation r_c(L), weighted by its share of the motion times the square
 // of its own periodicity (the best repeat quality of its peaks in the band): a joint that carries the
 // rhythm votes, a joint that only drifts or jumps does not veto it, and a joint that barely moves
@@ -113,7 +113,7 @@ struct CycleFit {
 constexpr int kCycleShiftsPerBin = 4;
 
 /// One cycle of `pattern` against a reference cycle, at the best circular shift: the waveform
-/// error (DESIGN.md, "Measuring how well a pattern was learned") that the learner scores its
+/// error (docs/design.md, "Measuring how well a pattern was learned") that the learner scores its
 /// rounds by and pcpg.metrics.waveform_error judges every method by.
 ///
 /// `reference` (bins x K, bins >= 4) holds the reference at the phases 2 pi (i + 0.5) / bins,
