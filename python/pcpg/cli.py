@@ -315,6 +315,8 @@ def _shown(value) -> str:
 def add_learning_arguments(p) -> None:
     """``--method`` and one flag per learning option of :mod:`pcpg.options` (``pcpg learn`` and
     ``learn-batch``): help, metavar and defaults come from the options classes."""
+    if isinstance(p, _NotBuilt):  # a command that is not about to run: no need for the options
+        return
     from .options import OPTIONS
 
     g = p.add_argument_group(
@@ -1067,8 +1069,23 @@ def _version_text() -> str:
     return f"{_PROG} {__version__}"
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The argparse parser of the ``pcpg`` command."""
+#: The subcommands, in the order of ``pcpg --help``.
+COMMANDS = ("learn", "learn-batch", "inspect", "play", "simulate", "run-nao", "demo")
+_BATCH_HELP = "learn every recording in a folder, in parallel (Dask)"
+
+
+class _NotBuilt:
+    """Stands in for the parser of a command that is not about to run: its arguments (and what
+    they import: the learning options load numpy and the core) are not built."""
+
+    def __getattr__(self, name):
+        return lambda *args, **kwargs: self
+
+
+def build_parser(command: str | None = "*") -> argparse.ArgumentParser:
+    """The argparse parser of the ``pcpg`` command. ``command``: the subcommand whose arguments
+    are built ("*": all of them; None: none, enough for ``--help`` and ``--version``); every
+    subcommand is listed either way."""
     common = argparse.ArgumentParser(add_help=False)
     g = common.add_argument_group("output")
     g.add_argument("-q", "--quiet", dest="verbosity", action="store_const", const=-1, default=argparse.SUPPRESS,
@@ -1086,6 +1103,9 @@ def build_parser() -> argparse.ArgumentParser:
     sub.required = True
 
     def add(name, help, description, func):
+        if command not in ("*", name):
+            sub.add_parser(name, help=help)
+            return _NotBuilt()
         p = sub.add_parser(name, parents=[common], help=help, description=description,
                            formatter_class=argparse.RawDescriptionHelpFormatter)
         p.set_defaults(func=func)
@@ -1117,7 +1137,10 @@ def build_parser() -> argparse.ArgumentParser:
                         "pass NAO's limits just into them (others kept; all of them if effort or self-collision "
                         "still fail) and record it in the pattern's provenance")
 
-    add_batch_parser(sub, parents=[common]).set_defaults(func=_run_batch)
+    if command in ("*", "learn-batch"):
+        add_batch_parser(sub, parents=[common]).set_defaults(func=_run_batch)
+    else:
+        sub.add_parser("learn-batch", help=_BATCH_HELP)
 
     p = add("inspect", "describe a pattern file",
             "Print a pattern's fundamental frequency, period, channels, components and provenance.", cmd_inspect)
@@ -1210,7 +1233,7 @@ def add_batch_parser(subparsers, parents: Iterable[argparse.ArgumentParser] = ()
 
     p = subparsers.add_parser(
         "learn-batch", parents=list(parents), formatter_class=argparse.RawDescriptionHelpFormatter,
-        help="learn every recording in a folder, in parallel (Dask)",
+        help=_BATCH_HELP,
         description="Learn every recording under DIR in parallel on a Dask cluster (local worker processes by\n"
                     "default, or --scheduler ADDRESS) and write one pattern per recording, summary.json,\n"
                     "summary.csv and manifest.json into OUTDIR. A failed recording does not stop the others;\n"
@@ -1292,8 +1315,9 @@ def _run_batch(args, console: Console) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; return the exit code (the console script exits with it)."""
-    parser = build_parser()
     argv = sys.argv[1:] if argv is None else list(argv)
+    named = next((a for a in argv if not a.startswith("-")), None)  # only -q / -v come before it
+    parser = build_parser(named if named in COMMANDS else None)  # import only what the command needs
     if all(a in ("-q", "--quiet", "-v", "--verbose") for a in argv):
         parser.print_help(sys.stderr)  # no command: show what there is
         print(f"\n{_PROG}: error: give a command, e.g. '{_PROG} demo'", file=sys.stderr)
