@@ -41,3 +41,17 @@ def test_importing_the_package_or_the_pattern_loads_neither_the_learner_nor_the_
 def test_loading_a_recording_module_does_not_load_scipy_signal():
     mods = _modules_after("import pcpg.cleaning")
     assert "scipy.signal" not in mods
+
+
+def test_the_command_line_imports_only_what_the_command_needs():
+    """pcpg --version and --help load neither numpy nor the core; a command loads its own needs."""
+    def imported(*args):
+        r = subprocess.run([sys.executable, "-X", "importtime", "-m", "pcpg", *args], capture_output=True, text=True,
+                           timeout=120)
+        assert r.returncode == 0, r.stderr
+        return {line.rsplit("|", 1)[-1].strip() for line in r.stderr.splitlines() if line.startswith("import time:")}
+
+    for args in (["--version"], ["--help"], ["inspect", "--help"]):
+        mods = imported(*args)
+        assert "numpy" not in mods and "pcpg._core" not in mods and "pcpg.options" not in mods, args
+    assert "pcpg.options" in imported("learn", "--help")  # its flags come from the options classes
