@@ -571,6 +571,8 @@ def test_a_failed_learn_with_a_report_explains_why(work, kind, write, words):
     assert "Traceback" not in r.stderr
     errors = [ln for ln in r.stderr.splitlines() if "error" in ln]
     assert len(errors) == 1 and errors[0].startswith(f"pcpg learn: error: {rec}: ") and words in errors[0]
+    # no hint towards a method that would refuse it too (fourier) or write a rhythm that is not there (afs)
+    assert "--method" not in errors[0]
     assert r.stdout.splitlines() == [f"report: {rep / 'report.html'} (why learning failed)"]
     assert not out.exists(), "a pattern was written"
     assert _listing(rep) == {"report.html", "report.json", "fig_recording.png", "fig_period.png"}

@@ -557,17 +557,15 @@ def cmd_learn(args, console: Console) -> int:
     for line in summary_lines(demo.cleaning, demo.joint_names):  # what cleaning cut, filled, clipped
         console.info("  " + line)
     console.detail(f"cleaning: {json.dumps(demo.cleaning, default=str)}")
-    from .errors import LearningError, NoRhythmError
+    from .errors import LearningError
 
     try:
         result = _learn(demo, options, console)
     except LearningError as exc:
-        hint = ""
-        slower = getattr(exc, "slower_period", None) is not None  # the refusal names the band to use
-        if getattr(exc, "hand_repeat", None) is not None:
-            hint = " (on the command line: --min-hand-repeat 0)"
-        elif args.method == "rsl" and not slower and (isinstance(exc, NoRhythmError) or "periods" in str(exc)):
-            hint = " (a short or irregular recording may still be learned with --method afs or --method fourier)"
+        # A hint names only what would work: the Fourier fit refuses what rsl refuses for too few
+        # periods or no rhythm (the same checks), and the AFS baseline, which checks nothing, would
+        # write a pattern of a rhythm that is not there.
+        hint = " (on the command line: --min-hand-repeat 0)" if getattr(exc, "hand_repeat", None) is not None else ""
         if report_dir is not None:  # the report explains the demonstration and why it was not learned
             _failure_report(report_dir, demo, f"{exc}{hint}", args, console)
         message = str(exc)
