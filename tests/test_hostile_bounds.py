@@ -723,3 +723,23 @@ def test_cli_learn_report_on_a_full_disk_names_the_report(tmp_path, capsys, monk
     assert_one_line_error(code, err, "the disk is full writing", str(tmp_path / "report"))
     assert ".part" not in err
     assert sorted(os.listdir(tmp_path)) == ["wave.csv"]
+
+
+@pytest.mark.parametrize("kwargs, error, needle", [
+    ({"names": ["\ud800"]}, "LearningError", "lone surrogate"),
+    ({"names": [""]}, "LearningError", "channel name is empty"),
+    ({"progress": 5}, "TypeError", "progress must be a callable"),
+    ({"source": {"a": object()}}, "TypeError", "source must be a dict of JSON values"),
+])
+def test_learn_refuses_names_progress_and_source_it_cannot_use_before_learning(kwargs, error, needle, monkeypatch):
+    import pcpg
+    import pcpg.learning as learning
+    from pcpg.errors import LearningError
+
+    def no_learning(*args, **kw):
+        raise AssertionError("learning ran before the argument was checked")
+
+    monkeypatch.setattr(learning, "_learn_rsl", no_learning)
+    t = np.arange(0.0, 10.0, 0.01)
+    with pytest.raises(LearningError if error == "LearningError" else TypeError, match=needle):
+        pcpg.learn(t, np.sin(2 * np.pi * t), **kwargs)

@@ -88,6 +88,14 @@ def _as_signal(time, signals, names):
         raise LearningError(f"{len(names)} names given for {x.shape[1]} channels")
     if len(set(names)) != len(names):
         raise LearningError(f"channel names must be unique, got {names}")
+    for n in names:  # what a pattern file can store, said before learning rather than after
+        try:
+            n.encode("utf-8")
+        except UnicodeEncodeError:
+            raise LearningError(f"names: {n!r} is not valid Unicode text (a lone surrogate); a pattern file "
+                                "writes its channel names as UTF-8") from None
+        if not n:
+            raise LearningError("names: a channel name is empty")
     return np.ascontiguousarray(t), np.ascontiguousarray(x), names
 
 
@@ -207,6 +215,14 @@ def learn(
         if signals is None:
             raise LearningError("learn(time, signals): signals are missing (or pass a Demonstration)")
         t, x = data, signals
+    if progress is not None and not callable(progress):
+        raise TypeError(f"learn(): progress must be a callable taking a dict (or None), got {type(progress).__name__}")
+    if source is not None:
+        try:
+            json.dumps(dict(source), allow_nan=False)
+        except (TypeError, ValueError) as exc:
+            raise TypeError(f"learn(): source must be a dict of JSON values (it goes into the pattern's "
+                            f"provenance): {exc}") from None
     opts = resolve_options(method, options)
     t, x, names = _as_signal(t, x, names)
     record = opts.to_dict()
