@@ -526,6 +526,7 @@ PYBIND11_MODULE(_core, m) {
       .def_property_readonly("channels", &pcpg::PatternGenerator::channels);
   m.attr("PatternGenerator").attr("MAX_AMPLITUDE_SCALE") = pcpg::PatternGenerator::kMaxAmplitudeScale;
   m.attr("PatternGenerator").attr("MAX_OFFSET") = pcpg::PatternGenerator::kMaxOffset;
+  m.attr("PatternGenerator").attr("MAX_PHASE_STEP") = pcpg::PatternGenerator::kMaxPhaseStep;
 
   void bind_afs(py::module_ & m);  // bindings/afs.cpp
   bind_afs(m);

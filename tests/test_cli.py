@@ -354,6 +354,20 @@ def test_play_step_too_large(work, learned):
     assert not out.exists()
 
 
+def test_play_too_fast_names_the_speed_and_the_step_that_would_work(work, learned):
+    import re
+
+    _, path = learned
+    out = work / "fast.csv"
+    r = run("play", path, "--speed", "100", "-o", out)
+    assert r.returncode == 1 and not out.exists()
+    assert "kMaxPhaseStep" not in r.stderr and "set_frequency_scale" not in r.stderr  # the core's words
+    said = re.search(r"use --speed ([\d.]+) or less, or --dt ([\d.e-]+) or less", r.stderr)
+    assert said, r.stderr
+    assert run("play", path, "--speed", said.group(1), "--duration", "1", "-o", out).returncode == 0
+    assert run("play", path, "--speed", "100", "--dt", said.group(2), "--duration", "0.01", "-o", out).returncode == 0
+
+
 # -- simulate -----------------------------------------------------------------------------------
 @needs_dart
 def test_simulate_without_scene(work, learned):

@@ -881,6 +881,7 @@ class StopReason:
 class PatternGenerator:
     MAX_AMPLITUDE_SCALE: typing.ClassVar[float] = 1000000.0
     MAX_OFFSET: typing.ClassVar[float] = 1000000.0
+    MAX_PHASE_STEP: typing.ClassVar[float] = 1.0
     def __init__(self, pattern: Pattern, dt: typing.SupportsFloat | typing.SupportsIndex = 0.001, gamma: typing.SupportsFloat | typing.SupportsIndex = 8.0, frequency_response: typing.SupportsFloat | typing.SupportsIndex = 4.0, amplitude_response: typing.SupportsFloat | typing.SupportsIndex = 5.0) -> None:
         ...
     def load(self, pattern: Pattern) -> None:

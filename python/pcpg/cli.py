@@ -771,6 +771,16 @@ def _play(pattern, duration: float, speed: float, amplitude: float, dt: float):
                          f"(e.g. --duration {MAX_PLAY_SAMPLES * dt:g})")
     if int(round(n)) < 1:
         raise _UserError(f"--duration {duration:g} is shorter than one step of --dt {dt:g}")
+    w_max = pattern.fundamental * max(1, pattern.max_harmonic)  # the fastest harmonic (rad/s)
+    from . import _core
+
+    step = _core.PatternGenerator.MAX_PHASE_STEP  # rad: the most a harmonic may turn in one step
+    if speed * w_max * dt > step:
+        raise _UserError(
+            f"--speed {speed:g} at --dt {dt:g}: the pattern's highest harmonic ({pattern.max_harmonic} x "
+            f"{pattern.frequency_hz:.3g} Hz) would turn {speed * w_max * dt:.2g} rad per step, more than the "
+            f"{step:g} rad the generator follows; use --speed {math.floor(100 * step / (w_max * dt)) / 100:g} or "
+            f"less, or --dt {step / (speed * w_max):.2g} or less")
     try:
         gen = PatternGenerator(pattern, dt)
         gen.set_frequency_scale(speed)
