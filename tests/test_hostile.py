@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from cli_helpers import assert_one_line_error, cli
 from sim_helpers import needs_dart
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -31,24 +32,6 @@ from pcpg.cli import main
 from pcpg.errors import OutputFileError, PcpgError
 
 ROOT = os.geteuid() == 0 if hasattr(os, "geteuid") else False
-
-
-def cli(capsys, *args):
-    """Run ``pcpg -q ARGS`` in this process (progress off: stderr holds only errors); (exit code,
-    stdout, stderr)."""
-    capsys.readouterr()
-    code = main(["-q", *(str(a) for a in args)])
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
-def assert_one_line_error(code, err, *needles):
-    assert code == 1, err
-    assert "Traceback" not in err and "internal error" not in err, err
-    lines = [s for s in err.splitlines() if s.strip()]
-    assert len(lines) == 1, err
-    for n in needles:
-        assert n in lines[0], lines[0]
 
 
 def _pattern(fundamental=2.0, harmonics=((1, 0.3, 0.0), (2, 0.1, 0.5)), provenance=None, name="LShoulderPitch"):

@@ -24,6 +24,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from cli_helpers import assert_one_line_error, cli
 from sim_helpers import needs_dart
 
 import pcpg
@@ -32,23 +33,6 @@ from pcpg.cli import main
 from pcpg.errors import OptionError, OutputFileError, PatternError, PatternFileError, PcpgError, SimulationError
 
 ROOT = os.geteuid() == 0 if hasattr(os, "geteuid") else False
-
-
-def cli(capsys, *args):
-    """``pcpg -q ARGS`` in this process; (exit code, stdout, stderr)."""
-    capsys.readouterr()
-    code = main(["-q", *(str(a) for a in args)])
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
-def assert_one_line_error(code, err, *needles):
-    assert code == 1, err
-    assert "Traceback" not in err and "internal error" not in err, err
-    lines = [s for s in err.splitlines() if s.strip()]
-    assert len(lines) == 1, err
-    for n in needles:
-        assert n in lines[0], lines[0]
 
 
 class _Peak:

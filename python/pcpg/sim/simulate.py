@@ -269,38 +269,34 @@ def _check_impulse(p) -> None:
             raise SimulationError(f"perturbation point must be three finite numbers within 1 m, got {p.point!r}")
 
 
-def _impulse(perturbation):
-    """``perturbation`` as an :class:`Impulse` (or None); SimulationError naming a field it does not have."""
-    if isinstance(perturbation, dict):
-        fields = tuple(Impulse.__dataclass_fields__)
-        unknown = [k for k in perturbation if k not in fields]
+def _dataclass_arg(what: str, value, cls, article: str):
+    """``value`` as a ``cls`` (a dataclass), from a dict of its fields, or None; SimulationError
+    naming a field it does not have or a value of another type."""
+    if isinstance(value, dict):
+        fields = tuple(cls.__dataclass_fields__)
+        unknown = [k for k in value if k not in fields]
         if unknown:
-            raise SimulationError(f"perturbation: unknown field{'s' if len(unknown) > 1 else ''} "
-                                  f"{', '.join(map(repr, unknown))}; an Impulse has {', '.join(fields)}")
-        perturbation = Impulse(**perturbation)
-    if perturbation is not None and not isinstance(perturbation, Impulse):
-        raise SimulationError(f"perturbation must be an Impulse, a dict of its fields, or None, "
-                              f"got {type(perturbation).__name__}")
-    return perturbation
+            raise SimulationError(f"{what}: unknown field{'s' if len(unknown) > 1 else ''} "
+                                  f"{', '.join(map(repr, unknown))}; {article} has {', '.join(fields)}")
+        try:
+            value = cls(**value)
+        except TypeError as exc:
+            raise SimulationError(f"{what}: {exc}") from None
+    if value is not None and not isinstance(value, cls):
+        raise SimulationError(f"{what} must be {article}, a dict of its fields, or None, got {type(value).__name__}")
+    return value
+
+
+def _impulse(perturbation):
+    """``perturbation`` as an :class:`Impulse` (or None)."""
+    return _dataclass_arg("perturbation", perturbation, Impulse, "an Impulse")
 
 
 def _gains(gains):
-    """``gains`` as a :class:`ServoGains` (or None for the default); a dict gives its fields."""
+    """``gains`` as a :class:`ServoGains` (or None for the default)."""
     from .servo import ServoGains
 
-    if isinstance(gains, dict):
-        fields = tuple(ServoGains.__dataclass_fields__)
-        unknown = [k for k in gains if k not in fields]
-        if unknown:
-            raise SimulationError(f"gains: unknown field{'s' if len(unknown) > 1 else ''} "
-                                  f"{', '.join(map(repr, unknown))}; ServoGains has {', '.join(fields)}")
-        try:
-            gains = ServoGains(**gains)
-        except TypeError as exc:
-            raise SimulationError(f"gains: {exc}") from None
-    if gains is not None and not isinstance(gains, ServoGains):
-        raise SimulationError(f"gains must be a ServoGains, a dict of its fields, or None, got {type(gains).__name__}")
-    return gains
+    return _dataclass_arg("gains", gains, ServoGains, "a ServoGains")
 
 
 def _check_path(pattern, amplitude, speed, index, samples=360):
