@@ -66,9 +66,12 @@ _DECISION_SHORT = (
     (r";\s*", ", "),
 )
 _ROUNDS_LEGEND = (
-    "* the round whose pattern is kept; oscillators: started -> kept; error: RMS over one cycle / standard "
-    "deviation, against the mean of the last five periods (stops the rounds); loop error: the same against every "
-    "period of the loop (picks the kept round on a steady beat)")
+    "* the round whose pattern is kept: the final one (learned on the recording's last whole periods) when its "
+    "fundamental confirms the round before it, whatever its errors, which are measured on that other signal; else "
+    "the last round, or an earlier one of clearly smaller error whose fundamental is confirmed; oscillators: started -> kept; error: the rounds' own, RMS over one cycle / standard "
+    "deviation against the mean of the last five periods (stops the rounds); loop error: the same against every "
+    "period of the loop (picks the kept round on a steady beat); how the kept pattern moves against the person: "
+    "the fidelity line")
 _SHORT_LEGEND = (
     "; F Hz xK: the oscillators' fundamental taken K times faster (the recording repeats as well at the shorter "
     "period); F Hz -> E Hz: the oscillators' fundamental taken at the recording's estimate (it repeats better "
