@@ -4,7 +4,9 @@
 Every command runs as a whole process, ``--repeats`` times, the commands interleaved so that a
 change of the machine's load touches them alike; the JSON gives each run, the minimum, the median
 and the median's ratio to the bare interpreter's. The machine may be shared: compare the ratios,
-not the seconds, between machines.
+not the seconds, between machines. Run it with bytecode caching on (``PYTHONDONTWRITEBYTECODE``
+unset), as an installed package has it: without a cache every start compiles pcpg's modules
+from source; the JSON records which it was.
 
     python benchmarks/bench_startup.py [--repeats 15] [--out benchmarks/results/bench_startup.json]
 """
@@ -64,7 +66,7 @@ def main(argv=None) -> int:
     results = {name: {"runs_s": [round(x, 4) for x in v], "min_s": min(v), "median_s": statistics.median(v),
                       "median_over_bare_python": statistics.median(v) / bare} for name, v in runs.items()}
     doc = {"benchmark": "bench_startup", "python": platform.python_version(), "machine": platform.machine(),
-           "repeats": args.repeats, "results": results}
+           "repeats": args.repeats, "bytecode_cached": not sys.dont_write_bytecode, "results": results}
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(json.dumps(doc, indent=1) + "\n")
     for name, r in results.items():
