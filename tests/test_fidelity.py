@@ -181,3 +181,22 @@ def test_the_recordings_noise_does_not_make_the_persons_exact_cycle_look_lost():
     f = cycle_fidelity(_pattern(), t, x)
     assert set(f.carriers) == {0, 1} and not f.lost and not f.overshoot
     np.testing.assert_allclose(f.amplitude_ratio[:2], 1.0, atol=0.05)
+
+
+def test_the_warnings_name_the_joint_the_problem_and_its_cause():
+    """pcpg.fidelity words what pcpg learn, the report and learn-batch say of a pattern."""
+    from pcpg import fidelity
+
+    t, x = _recording(40.0, rate=30.0)
+    names = ("shoulder", "elbow", "wrist")
+    assert fidelity.warnings(cycle_fidelity(_pattern(), t, x), names) == []  # the person's own cycle
+    f = cycle_fidelity(_pattern(a0=0.5, a2=0.2), t, x)
+    said = fidelity.warnings(f, names, cleaning={"at_limit": {"shoulder": 0.3}})
+    assert len(said) == 3, said  # the lost joint, the invented motion, and the poor fit they make
+    assert said[0].startswith("shoulder keeps 50 % of the person's motion") and "at NAO's limit in 30 %" in said[0]
+    assert said[1].startswith("wrist swings 23") and "motion the person did not make" in said[1]
+    assert "at NAO's limit" not in said[1]  # the cause is the joint's own
+    assert said[2].startswith("a poor fit: the pattern's cycle is") and "at NAO's limit" not in said[2]
+    assert f"error {f.error:.3f}" in fidelity.headline(f)
+    data = fidelity.summary(f, names)
+    assert data["lost"] == ["shoulder"] and data["invented"] == ["wrist"] and data["faithful"] is False

@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from cli_helpers import assert_one_line_error, cli
+from cli_helpers import assert_one_line_error, cli, wave_csv
 from sim_helpers import needs_dart
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -36,13 +36,6 @@ ROOT = os.geteuid() == 0 if hasattr(os, "geteuid") else False
 
 def _pattern(fundamental=2.0, harmonics=((1, 0.3, 0.0), (2, 0.1, 0.5)), provenance=None, name="LShoulderPitch"):
     return pcpg.Pattern.from_components(fundamental, {name: (0.1, list(harmonics))}, provenance)
-
-
-def _wave_csv(path, f_hz=1.1, seconds=12.0, rate=30.0):
-    t = np.arange(0.0, seconds, 1 / rate)
-    a = np.stack([0.3 * np.sin(2 * np.pi * f_hz * t) - 1.0, 0.2 * np.sin(2 * np.pi * f_hz * t + 1.0) + 0.3], axis=1)
-    pcpg.Demonstration(t, a, ("RShoulderPitch", "RShoulderRoll")).save_csv(path)
-    return path
 
 
 # ---------------------------------------------------------------------------------------------
@@ -104,7 +97,7 @@ def test_cli_learn_and_play_refuse_non_regular_outputs(kind, tmp_path, capsys):
     target = _make_target(kind, tmp_path)
     before = _kind_of(target)
     pattern = _pattern().save(tmp_path / "p.json")
-    recording = _wave_csv(tmp_path / "wave.csv")
+    recording = wave_csv(tmp_path / "wave.csv")
     code, _, err = cli(capsys, "play", pattern, "--duration", "1", "-o", target)
     assert_one_line_error(code, err, str(target))
     code, _, err = cli(capsys, "learn", recording, "--method", "fourier", "-o", target)
@@ -144,7 +137,7 @@ def test_written_files_follow_the_umask(tmp_path):
 def test_cli_learn_and_learn_batch_write_the_same_mode(tmp_path, capsys):
     old = os.umask(0o022)
     try:
-        code, _, err = cli(capsys, "learn", _wave_csv(tmp_path / "wave.csv"), "--method", "fourier",
+        code, _, err = cli(capsys, "learn", wave_csv(tmp_path / "wave.csv"), "--method", "fourier",
                            "-o", tmp_path / "p.json")
         from pcpg.batch import _write_atomic
 
@@ -212,7 +205,7 @@ def test_cli_play_interrupted_leaves_no_part_file(tmp_path, monkeypatch):
 def recordings(tmp_path):
     d = tmp_path / "in"
     d.mkdir()
-    _wave_csv(d / "a.csv")
+    wave_csv(d / "a.csv")
     return d
 
 
@@ -280,7 +273,7 @@ def test_a_batch_killed_with_sigkill_resumes_with_complete_figures(tmp_path):
     d = tmp_path / "in"
     d.mkdir()
     for k, f in enumerate((0.8, 1.0, 1.2, 1.4, 1.6, 1.8)):
-        _wave_csv(d / f"w{k}.csv", f_hz=f)
+        wave_csv(d / f"w{k}.csv", f_hz=f)
     out = tmp_path / "out"
     script = tmp_path / "batch.py"
     script.write_text(_BATCH_SCRIPT)
@@ -409,7 +402,7 @@ def test_timestamps_in_microsecond_bursts_are_refused(tmp_path):
 @pytest.mark.parametrize("option", [{"resample_rate": 1e6}, {"frame_rate": 1e9}, {"resample_rate": 0.01}])
 def test_rates_are_bounded(option, tmp_path):
     with pytest.raises(pcpg.DemonstrationError, match="must lie in"):
-        pcpg.load_demonstration(_wave_csv(tmp_path / "w.csv"), **option)
+        pcpg.load_demonstration(wave_csv(tmp_path / "w.csv"), **option)
 
 
 @pytest.mark.parametrize("frame_time", [1e-12, 1e6])
@@ -482,11 +475,11 @@ def test_oversized_inputs_are_refused_before_reading(tmp_path, monkeypatch):
         pcpg.Pattern.load(p)
     monkeypatch.setattr(_files, "MAX_INPUT_BYTES", 100)
     with pytest.raises(pcpg.DemonstrationError, match="larger than"):
-        pcpg.load_demonstration(_wave_csv(tmp_path / "w.csv"))
+        pcpg.load_demonstration(wave_csv(tmp_path / "w.csv"))
 
 
 def test_underscores_in_numbers_are_not_digits(tmp_path):
-    p = _wave_csv(tmp_path / "w.csv")
+    p = wave_csv(tmp_path / "w.csv")
     lines = p.read_text().splitlines()
     head, first = lines[0], lines[1].split(",")
     first[1] = "1_0"
@@ -723,7 +716,7 @@ def test_generator_speed_commands_never_alias(scale):
 @pytest.mark.parametrize("up_axis", [(0.0, 0.0, 0.0), (1.0, float("nan"), 0.0), "w", (1.0, 2.0)])
 def test_a_degenerate_up_axis_is_refused(up_axis, tmp_path):
     with pytest.raises(pcpg.DemonstrationError, match="up_axis"):
-        pcpg.load_demonstration(_wave_csv(tmp_path / "w.csv"), up_axis=up_axis)
+        pcpg.load_demonstration(wave_csv(tmp_path / "w.csv"), up_axis=up_axis)
 
 
 _EXTREMES = [0.0, 1e-300, 1e-9, 1e-6, 1e-3, 0.5, 1.0, 3.0, 99.0, 1e9, 1e300, 1.7e308]
@@ -786,7 +779,7 @@ def test_a_batch_stopped_right_after_its_first_pattern_resumes(tmp_path, monkeyp
     d = tmp_path / "in"
     d.mkdir()
     for k, f in enumerate((0.9, 1.3)):
-        _wave_csv(d / f"w{k}.csv", f_hz=f)
+        wave_csv(d / f"w{k}.csv", f_hz=f)
     out = tmp_path / "out"
     settle = batch._settle
 

@@ -24,7 +24,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from cli_helpers import assert_one_line_error, cli
+from cli_helpers import assert_one_line_error, cli, wave_csv
 from sim_helpers import needs_dart
 
 import pcpg
@@ -55,13 +55,6 @@ def _arm_pattern(fundamental=8.0, offset=0.1, amplitude=0.3, provenance=None):
     return pcpg.Pattern.from_components(fundamental, {"LShoulderPitch": (offset, [(1, amplitude, 0.0)]),
                                                       "RShoulderPitch": (offset, [(1, amplitude, math.pi)])},
                                         provenance)
-
-
-def _wave_csv(path, f_hz=1.1, seconds=12.0, rate=30.0):
-    t = np.arange(0.0, seconds, 1 / rate)
-    a = np.stack([0.3 * np.sin(2 * np.pi * f_hz * t) - 1.0, 0.2 * np.sin(2 * np.pi * f_hz * t + 1.0) + 0.3], axis=1)
-    pcpg.Demonstration(t, a, ("RShoulderPitch", "RShoulderRoll")).save_csv(path)
-    return path
 
 
 # ---------------------------------------------------------------------------------------------
@@ -119,7 +112,7 @@ def test_simulate_plays_only_cycles_within_the_bound(log_w, log_speed):
 def one_recording(tmp_path):
     d = tmp_path / "in"
     d.mkdir()
-    _wave_csv(d / "a.csv")
+    wave_csv(d / "a.csv")
     return d
 
 
@@ -392,7 +385,7 @@ def test_deep_provenance_given_to_from_components_is_a_pattern_error(depth):
 
 
 def test_a_joint_map_file_that_is_deep_json_or_a_fifo_is_a_usage_error(tmp_path, capsys):
-    rec = _wave_csv(tmp_path / "w.csv")
+    rec = wave_csv(tmp_path / "w.csv")
     deep = tmp_path / "map.json"
     deep.write_text(_nested(200000))
     with pytest.raises(SystemExit) as info:
@@ -519,7 +512,7 @@ def test_paths_of_the_wrong_type_are_type_errors_naming_the_call(path):
 
 
 def test_bytes_paths_are_file_names(tmp_path):
-    rec = _wave_csv(tmp_path / "wave.csv")
+    rec = wave_csv(tmp_path / "wave.csv")
     demo = pcpg.load_demonstration(os.fsencode(rec))
     assert demo.n_frames > 100
     p = _arm_pattern().save(tmp_path / "p.json")
@@ -566,7 +559,7 @@ def test_simulate_with_a_negative_servo_frequency_does_not_run():
 @pytest.mark.parametrize("value", [True, False])
 def test_min_confidence_is_a_number_not_a_bool(value, tmp_path):
     with pytest.raises(pcpg.DemonstrationError, match="min_confidence"):
-        pcpg.load_demonstration(_wave_csv(tmp_path / "w.csv"), min_confidence=value)
+        pcpg.load_demonstration(wave_csv(tmp_path / "w.csv"), min_confidence=value)
 
 
 def _dead_pid() -> int:
@@ -594,7 +587,7 @@ def test_learn_batch_lists_fifos_devices_and_broken_links(tmp_path, no_cluster):
 
 
 def test_cli_learn_batch_on_a_file_says_it_is_not_a_folder(tmp_path, capsys):
-    f = _wave_csv(tmp_path / "wave.csv")
+    f = wave_csv(tmp_path / "wave.csv")
     code, _, err = cli(capsys, "learn-batch", f, "-o", tmp_path / "o")
     assert_one_line_error(code, err, str(f), "regular file, not a folder")
     assert "no such directory" not in err
@@ -694,7 +687,7 @@ def test_cli_simulate_on_a_full_disk_names_the_output(tmp_path, capsys, monkeypa
 def test_cli_learn_report_on_a_full_disk_names_the_report(tmp_path, capsys, monkeypatch):
     import matplotlib.figure
 
-    rec = _wave_csv(tmp_path / "wave.csv")
+    rec = wave_csv(tmp_path / "wave.csv")
 
     def full(self, fname, *args, **kwargs):
         with open(fname, "wb") as fh:

@@ -476,7 +476,7 @@ def test_the_control_file_is_read_without_blocking_bounded_and_judged_once_writt
     path.write_text("[" * depth + "]" * depth)
     poll()
     poll()
-    assert any("ignored (nested too deeply)" in s for s in said), said
+    assert any("ignored (JSON nested too deeply to read)" in s for s in said), said
     # larger than a control file can be: not read at all
     with open(path, "wb") as f:
         f.truncate(MAX_CONTROL_BYTES + 1)
@@ -486,7 +486,7 @@ def test_the_control_file_is_read_without_blocking_bounded_and_judged_once_writt
     path.unlink()
     os.mkfifo(path)
     poll()
-    assert any("not a regular file (a FIFO)" in s for s in said), said
+    assert any("a FIFO (named pipe), not a regular file" in s for s in said), said
     n = len(said)
     poll()  # said once, not at every look
     assert len(said) == n

@@ -107,11 +107,12 @@ def test_simulate_metrics_hold_the_simulated_runs_self_collision():
 
 
 def test_learn_warns_when_the_learned_pattern_self_collides():
-    sweep = preflight.learned_pattern_sweep(crossing_pattern())
-    lines = preflight.learned_pattern_warning(sweep)
-    assert lines and lines[0].startswith("warning") and "self-collides" in lines[0]
-    assert any("LStick-RStick" in s for s in lines)
-    assert preflight.learned_pattern_warning(preflight.learned_pattern_sweep(make_pattern())) == []
+    lines = preflight.feasibility(crossing_pattern()).lines()
+    assert lines and lines[0].startswith("warning: pcpg run-nao would refuse this pattern: self-collision")
+    assert any(s.startswith("  touching: LStick-RStick") for s in lines)
+    assert "  (pairs with a Stick touch only with drumsticks in the hands)" in lines
+    passing = preflight.feasibility(make_pattern()).lines()
+    assert len(passing) == 1 and passing[0].startswith("robot: passes")
 
 
 def test_the_report_has_a_self_collision_section(tmp_path):
@@ -131,7 +132,7 @@ def test_pcpg_learn_prints_the_warning_for_the_builtin_drumming(tmp_path):
     r = subprocess.run([sys.executable, "-m", "pcpg", "learn", str(rec), "-o", str(tmp_path / "p.json"),
                         "--report", str(tmp_path / "report")], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
-    sweep = preflight.learned_pattern_sweep(__import__("pcpg").Pattern.load(tmp_path / "p.json"))
+    sweep = preflight.check(__import__("pcpg").Pattern.load(tmp_path / "p.json"), 1.0, 1.0).self_collision
     html = (tmp_path / "report" / "report.html").read_text()
     assert "<h2>Self-collision</h2>" in html
     if sweep["any"]:  # the sticks cross: pcpg learn says run-nao would refuse it, and what passes

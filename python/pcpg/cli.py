@@ -604,13 +604,8 @@ def cmd_learn(args, console: Console) -> int:
         console.info(f"fitted to NAO's limits (--fit-limits): {scaled} about the offsets; recorded in the "
                      f"pattern's provenance (fit_limits)")
     if feasible is not None:
-        line = feasible.line("as fitted" if fitted is not None else "as learned")
-        (console.info if not feasible.ok else console.result)(line)
-        if not feasible.ok:
-            from .preflight import learned_pattern_warning
-
-            for extra in learned_pattern_warning(collision)[1:]:  # the touching pairs, one a line
-                console.info(extra)
+        for line in feasible.lines("as fitted" if fitted is not None else "as learned"):
+            (console.info if not feasible.ok else console.result)(line)
     console.result(f"wrote {out} ({time.perf_counter() - t0:.1f} s)")
     if html is not None:
         console.result(f"report: {report_dir / html.name}")

@@ -71,7 +71,8 @@ def headline(fid) -> str:
     return text
 
 
-def _causes(fid, c: int, name: str, cleaning: Mapping | None) -> list[str]:
+def _causes(fid, name: str | None, cleaning: Mapping | None) -> list[str]:
+    """The likely causes of a problem with joint ``name`` (None: of the whole pattern)."""
     why = []
     at_limit = ((cleaning or {}).get("at_limit") or {}).get(name)
     if at_limit is not None and float(at_limit) > LIMIT_SHARE:
@@ -89,7 +90,7 @@ def warnings(fid, names: Sequence[str], cleaning: Mapping | None = None) -> list
     out = []
 
     def line(text: str, c: int | None = None) -> str:
-        why = _causes(fid, c, names[c], cleaning) if c is not None else _causes(fid, 0, "", cleaning)
+        why = _causes(fid, None if c is None else names[c], cleaning)
         return text + (f" ({'; '.join(why)})" if why else "")
 
     for c in fid.lost:
@@ -108,15 +109,17 @@ def warnings(fid, names: Sequence[str], cleaning: Mapping | None = None) -> list
     return out
 
 
+def _f(v) -> float | None:
+    return float(v) if math.isfinite(float(v)) else None
+
+
 def _floats(a) -> list:
-    return [None if not math.isfinite(float(v)) else float(v) for v in np.asarray(a, float)]
+    return [_f(v) for v in np.asarray(a, float)]
 
 
 def summary(fid, names: Sequence[str]) -> dict:
     """The figures as JSON-ready data (non-finite values as None)."""
-    def f(v):
-        return float(v) if math.isfinite(float(v)) else None
-
+    f = _f
     return {
         "error": f(fid.error), "variation": f(fid.variation), "ratio": f(fid.ratio), "cycles": int(fid.cycles),
         "period_s": f(fid.period), "drift_rad": f(fid.drift), "faithful": bool(fid.faithful),

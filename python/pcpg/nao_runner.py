@@ -124,7 +124,7 @@ class RunOptions:
             raise RobotError(f"--duration applies to --mode stream; a timeline runs whole periods "
                              f"(--periods, now {self.periods})")
         if self.control:
-            _control_file_problem(Path(self.control), must_exist=False, raise_it=True)
+            _check_control_file(Path(self.control))
         return self
 
 
@@ -394,29 +394,20 @@ class _Unreadable(Exception):
         self.stamp = stamp
 
 
-def _control_file_problem(path: Path, *, must_exist: bool, raise_it: bool = False) -> str:
-    """Why ``path`` cannot serve as the control file ("" when it can, or does not exist yet and
-    ``must_exist`` is False). A FIFO, a device or a directory would block or never end a read."""
+def _check_control_file(path: Path) -> None:
+    """RobotError when ``path`` is there and not a regular file: a FIFO, a device or a directory
+    would block or never end a read. One that does not exist yet is written later."""
+    from ._files import file_kind
+
     try:
         st = os.stat(path)
     except FileNotFoundError:
-        why = "no such file" if must_exist else ""
+        return
     except OSError as exc:
-        why = exc.strerror or type(exc).__name__
-    else:
-        why = "" if stat.S_ISREG(st.st_mode) else f"not a regular file (a {_file_kind(st.st_mode)})"
-    if why and raise_it:
-        raise RobotError(f"--control {path}: {why}; give a regular file, written whole while the run goes on "
-                         f"(e.g. echo '{{\"speed\": 1.2}}' > control.json)")
-    return why
-
-
-def _file_kind(mode: int) -> str:
-    for test, name in ((stat.S_ISFIFO, "FIFO"), (stat.S_ISCHR, "character device"), (stat.S_ISBLK, "block device"),
-                       (stat.S_ISDIR, "directory"), (stat.S_ISSOCK, "socket")):
-        if test(mode):
-            return name
-    return "special file"
+        raise RobotError(f"--control {path}: cannot read ({exc.strerror or exc})") from None
+    if not stat.S_ISREG(st.st_mode):
+        raise RobotError(f"--control {path}: is {file_kind(st.st_mode)}, not a regular file; give a regular file, "
+                         f"written whole while the run goes on (e.g. echo '{{\"speed\": 1.2}}' > control.json)")
 
 
 def _read_control(path: Path):
@@ -435,7 +426,9 @@ def _read_control(path: Path):
         st = os.fstat(fd)
         stamp = (st.st_mtime_ns, st.st_size, st.st_ino)
         if not stat.S_ISREG(st.st_mode):
-            raise _Unreadable(f"not a regular file (a {_file_kind(st.st_mode)})", stamp)
+            from ._files import file_kind
+
+            raise _Unreadable(f"{file_kind(st.st_mode)}, not a regular file", stamp)
         if st.st_size > MAX_CONTROL_BYTES:
             raise _Unreadable(f"{st.st_size} bytes; a control file holds at most {MAX_CONTROL_BYTES} bytes", stamp)
         data = os.read(fd, MAX_CONTROL_BYTES + 1)
@@ -478,11 +471,13 @@ class _Control:
             return
         if text is None or stamp == self._stamp:
             return
+        from ._files import loads_json  # JSON too deep to parse is a ValueError there
+
         try:
-            data = json.loads(text)
+            data = loads_json(text)
             if not isinstance(data, dict):
                 raise ValueError("not a JSON object")
-        except (ValueError, RecursionError) as exc:
+        except ValueError as exc:
             # a file being written (``echo '{...}' > file``) may be read half-way: judged again at
             # the next look, and reported only when it stays the same
             if stamp != self._pending:
@@ -490,8 +485,7 @@ class _Control:
                 self._next = now  # look again at the next tick
                 return
             self._stamp = stamp
-            why = "nested too deeply" if isinstance(exc, RecursionError) else one_line(exc)
-            self.info(f"{self.path}: ignored ({why}); expected e.g. {{\"speed\": 1.2, \"amplitude\": 0.8}}")
+            self.info(f"{self.path}: ignored ({one_line(exc)}); expected e.g. {{\"speed\": 1.2, \"amplitude\": 0.8}}")
             return
         self._stamp = stamp
         for key, bound in (("speed", self.opts.max_speed), ("amplitude", self.opts.max_amplitude)):
@@ -713,18 +707,23 @@ def _bounded_move_time(current: dict, start: dict, fraction: float) -> float:
     return t
 
 
+def _back_to_start(motion, names, start, opts) -> float:
+    """Move the arms from where their sensors say they are to the start pose at the run's move
+    fraction (at most :data:`MAX_MOVE_TIME`); returns the move's duration (s)."""
+    current = dict(zip(names, map(float, motion.call("getAngles", names, True))))
+    t_back = min(move_time(current, start, opts.move_fraction), MAX_MOVE_TIME)
+    motion.call("angleInterpolation", names, [start[n] for n in names], [t_back] * len(names), True,
+                duration=t_back)
+    return t_back
+
+
 def _ramp_down_after_failure(motion, names, start, opts, info) -> str:
     """After a failure with the arms stiff: stop what runs and move back to the start pose from
     where the robot is, at the run's move fraction. Returns what was done, for the message."""
     try:
         motion.call("killTasksUsingResources", names)
-        angles = motion.call("getAngles", names, True)
-        current = dict(zip(names, map(float, angles)))
-        t_back = min(move_time(current, start, opts.move_fraction), MAX_MOVE_TIME)
-        info(f"the run failed: ramping down to the start pose over {t_back:.1f} s ...")
-        motion.call("angleInterpolation", names, [start[n] for n in names], [t_back] * len(names), True,
-                    duration=t_back)
-        return f"ramped down to the start pose over {t_back:.1f} s"
+        info("the run failed: ramping down to the start pose ...")
+        return f"ramped down to the start pose over {_back_to_start(motion, names, start, opts):.1f} s"
     except Exception as again:  # noqa: BLE001 - say what the robot was left doing
         return f"could not ramp down ({one_line(again, type(again).__name__)}): the robot holds its last command, arms stiff"
 
@@ -741,12 +740,8 @@ def _after_lost(motion, exc, opts, names, start, info) -> str:
         motion.reconnect()
         if opts.mode == "timeline":
             return f"{text}; reconnected: {left}"
-        angles = motion.call("getAngles", names, True)
-        current = dict(zip(names, map(float, angles)))
-        t_back = move_time(current, start, opts.move_fraction)
-        motion.call("angleInterpolation", names, [start[n] for n in names], [t_back] * len(names), True,
-                    duration=t_back)
-        return f"{text}; reconnected and returned to the start pose over {t_back:.1f} s"
+        return f"{text}; reconnected and returned to the start pose over " \
+               f"{_back_to_start(motion, names, start, opts):.1f} s"
     except RobotError as again:
         return f"{text}; could not reconnect ({again}): {left}"
 

@@ -328,6 +328,16 @@ class Feasibility:
                         "amplitude_limited_by": self.amplitude_limited_by,
                         "speed_limited_by": self.speed_limited_by, "problems": list(self.report.problems)})
 
+    def lines(self, what: str = "as learned") -> list[str]:
+        """:meth:`line` and, when body pairs touch, one line a pair (what ``pcpg learn`` prints)."""
+        out = [self.line(what)]
+        contact = self.report.self_collision
+        if contact.get("any"):
+            out += [f"  touching: {line}" for line in collision_lines(contact)]
+            if any(any(b.endswith("Stick") for b in p["bodies"]) for p in contact["pairs"]):
+                out.append("  (pairs with a Stick touch only with drumsticks in the hands)")
+        return out
+
     def line(self, what: str = "as learned") -> str:
         """One line: whether pcpg run-nao's pre-flight passes, and the factors that would."""
         amp = (f"amplitude x{self.max_amplitude:.2f}" if self.max_amplitude < MAX_FACTOR
@@ -349,26 +359,28 @@ class Feasibility:
                 + (f" (+{more} more)" if more else "") + f"; {fix}")
 
 
-def _amplitude_bound(pattern, q1, index, vmax, peak) -> tuple[float, str]:
-    """Largest amplitude scale allowed by the position and velocity limits at speed 1, exactly:
-    both grow linearly with the amplitude about the offsets."""
-    from .sim.simulate import JOINTS
+def _joint_bounds(pattern) -> list[tuple[float, str]]:
+    """Per channel of ``pattern``: the largest amplitude scale its position and velocity limits
+    allow at speed 1, and which limit (``"upper position limit"``...). Exact: both grow linearly
+    with the amplitude about the offset. ``MAX_FACTOR`` when none is reached within it; 0 when the
+    offset itself is outside a limit (no scale helps)."""
+    from .sim import metrics as _m
 
-    lo, hi = nao.position_limits(JOINTS)
-    offsets = dict(zip(pattern.channel_names, pattern.offsets))
-    best, why = MAX_FACTOR, "no limit within x10"
-    for k in index:
-        j = JOINTS[k]
-        off = float(offsets[j])
-        up, down = float(q1[:, k].max()) - off, off - float(q1[:, k].min())
-        for room, ex, side in ((hi[k] - off, up, "upper"), (off - lo[k], down, "lower")):
-            if ex > 1e-12:
-                a = max(room, 0.0) / ex
-                if a < best:
-                    best, why = a, f"{j} at its {side} position limit"
-        if peak[k] > 1e-12 and vmax[k] / peak[k] < best:
-            best, why = float(vmax[k] / peak[k]), f"{j} at its velocity limit"
-    return best, why
+    phases = np.linspace(0.0, 2 * math.pi, sweep_rate(pattern.period), endpoint=False)
+    q, dq, _ = _m.pattern_path(pattern, phases, 1.0)
+    out = []
+    for i, name in enumerate(pattern.channel_names):
+        j = nao.joint(name)
+        off = float(pattern.offsets[i])
+        up, down = float(q[:, i].max()) - off, off - float(q[:, i].min())
+        vpeak = float(np.max(np.abs(pattern.fundamental * dq[:, i])))
+        best, why = MAX_FACTOR, ""
+        for room, ex, what in ((j.upper - off, up, "upper position limit"), (off - j.lower, down, "lower position limit"),
+                               (j.velocity, vpeak, "velocity limit")):
+            if ex > 1e-12 and max(room, 0.0) / ex < best:
+                best, why = max(room, 0.0) / ex, what
+        out.append((best, why))
+    return out
 
 
 def feasibility(pattern, *, drumsticks: bool = True, hold=None) -> Feasibility:
@@ -382,22 +394,14 @@ def feasibility(pattern, *, drumsticks: bool = True, hold=None) -> Feasibility:
     when amplitude 1 fails at any speed. About 1.5 s; up to 10 s for a pattern that self-collides
     (the sweep is repeated while bisecting).
     """
-    from .sim.simulate import JOINTS, _channel_index, make_arms
+    from .sim.simulate import make_arms
 
     arms = make_arms(drumsticks=drumsticks)
     rep = check(pattern, 1.0, 1.0, drumsticks=drumsticks, hold=hold, arms=arms)
-    index = _channel_index(pattern)
-    phases = np.linspace(0.0, 2 * math.pi, sweep_rate(pattern.period), endpoint=False)
-    from .sim import metrics as _m
-
-    qp, dqp, _ = _m.pattern_path(pattern, phases, 1.0)
-    held = _held(hold)
-    q1 = np.tile(np.array([held[j] for j in JOINTS], float), (phases.size, 1))
-    dq1 = np.zeros_like(q1)
-    q1[:, index], dq1[:, index] = qp, dqp
-    vmax = np.asarray(arms.limits()["velocity"], float)
-    peak = np.max(np.abs(pattern.fundamental * dq1), axis=0)
-    bound, why = _amplitude_bound(pattern, q1, index, vmax, peak)
+    bounds = _joint_bounds(pattern)
+    k = int(np.argmin([b for b, _ in bounds])) if bounds else -1
+    bound, why = (bounds[k][0], f"{pattern.channel_names[k]} at its {bounds[k][1]}") if k >= 0 and bounds[k][1] \
+        else (MAX_FACTOR, "no limit within x10")
 
     def failing(a: float, collisions: bool) -> list[str]:
         return check(pattern, 1.0, a, drumsticks=drumsticks, hold=hold, arms=arms, collisions=collisions).problems
@@ -444,78 +448,31 @@ def fit_to_limits(pattern, feasible: Feasibility | None = None, *, drumsticks: b
     largest amplitude that passes. Returns ``(pattern, record)``: the record (also in the new
     pattern's provenance as ``fit_limits``) gives each joint's scale and why; ``(pattern, None)``
     when it already passes."""
-    from .pattern import Pattern
-
     feasible = feasible or feasibility(pattern, drumsticks=drumsticks, hold=hold)
     if feasible.ok:
         return pattern, None
-    from .sim import metrics as _m
-    from .sim.simulate import JOINTS
-
-    lo, hi = nao.position_limits(JOINTS)
-    phases = np.linspace(0.0, 2 * math.pi, sweep_rate(pattern.period), endpoint=False)
-    q, dq, _ = _m.pattern_path(pattern, phases, 1.0)
     scale = np.ones(pattern.n_channels)
     why = {}
-    for i, name in enumerate(pattern.channel_names):
-        k = JOINTS.index(name)
-        off = float(pattern.offsets[i])
-        up, down = float(q[:, i].max()) - off, off - float(q[:, i].min())
-        vpeak = float(np.max(np.abs(pattern.fundamental * dq[:, i])))
-        vmax = nao.joint(name).velocity
-        for room, ex, what in ((hi[k] - off, up, "upper position limit"), (off - lo[k], down, "lower position limit"),
-                               (vmax, vpeak, "velocity limit")):
-            if ex > room > -1e-12 and ex > 1e-12:
-                s = (1 - FIT_MARGIN) * max(room, 0.0) / ex
-                if s < scale[i]:
-                    scale[i], why[name] = s, what
+    for i, (bound, what) in enumerate(_joint_bounds(pattern)):
+        if 0.0 < bound < 1.0:  # past a limit (an offset outside one cannot be scaled in)
+            scale[i], why[pattern.channel_names[i]] = (1 - FIT_MARGIN) * bound, what
     fitted = _scaled(pattern, scale)
     rest = feasibility(fitted, drumsticks=drumsticks, hold=hold)
     if not rest.ok:
-        a = (1 - FIT_MARGIN) * rest.max_amplitude
-        scale *= a
+        scale *= (1 - FIT_MARGIN) * rest.max_amplitude
         for name in pattern.channel_names:
             why.setdefault(name, rest.amplitude_limited_by)
-        fitted = _scaled(pattern, scale)
     record = {"scale": {n: float(s) for n, s in zip(pattern.channel_names, scale) if s < 1.0},
-              "why": {n: w for n, w in why.items() if n in pattern.channel_names},
-              "before": list(feasible.report.problems)}
+              "why": why, "before": list(feasible.report.problems)}
     prov = dict(pattern.provenance) if isinstance(pattern.provenance, dict) else {"description": pattern.provenance}
     prov["fit_limits"] = record
-    return Pattern.from_components(pattern.fundamental, {
-        n: (float(pattern.offsets[i]), [(k, a * scale[i], ph) for k, a, ph in pattern.components(i)])
-        for i, n in enumerate(pattern.channel_names)}, prov), record
+    return _scaled(pattern, scale, prov), record
 
 
-def _scaled(pattern, scale):
+def _scaled(pattern, scale, provenance=None):
+    """``pattern`` with each channel's oscillating part scaled by ``scale`` (C,) about its offset."""
     from .pattern import Pattern
 
     return Pattern.from_components(pattern.fundamental, {
         n: (float(pattern.offsets[i]), [(k, a * scale[i], ph) for k, a, ph in pattern.components(i)])
-        for i, n in enumerate(pattern.channel_names)})
-
-
-def learned_pattern_sweep(pattern) -> dict | None:
-    """The self-collision sweep ``pcpg learn`` runs on a learned pattern (speed and amplitude 1,
-    drumsticks in the hands, the other joints at the default pose); None when the pattern's
-    channels are not NAO arm joints or dartpy is missing (nothing to check with)."""
-    from .errors import SimulationError
-
-    if not pattern.channel_names or any(n not in nao.JOINT_NAMES for n in pattern.channel_names):
-        return None
-    try:
-        return check(pattern, 1.0, 1.0, drumsticks=True).self_collision
-    except SimulationError:
-        return None
-
-
-def learned_pattern_warning(section: dict | None) -> list[str]:
-    """Warning lines for a learned pattern whose sweep found touching pairs (else [])."""
-    if not section or not section.get("any"):
-        return []
-    lines = [f"warning      the learned pattern self-collides ({len(section['pairs'])} body pairs touch; "
-             "pcpg run-nao would refuse it):"]
-    lines += [f"               {line}" for line in collision_lines(section)]
-    if any(any(b.endswith("Stick") for b in p["bodies"]) for p in section["pairs"]):
-        lines.append("               (pairs with a Stick touch only with drumsticks in the hands)")
-    return lines
+        for i, n in enumerate(pattern.channel_names)}, provenance)
